@@ -1,0 +1,65 @@
+# MPI CyberMotion Simulator motion cueing: model core, offline optimizer, online RTI controller.
+cmake_minimum_required(VERSION 3.18)
+# FindHDF5 needs the C language enabled.
+project(cms_motion_cueing VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CMS_NATIVE_ARCH "Compile for the build machine's CPU (-march=native); the binaries are not portable" ON)
+option(CMS_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CMS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(gflags REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+if(CMS_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+endif()
+if(CMS_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Common compile settings for every project target.
+add_library(cms_options INTERFACE)
+target_compile_options(cms_options INTERFACE -Wall -Wextra -Wno-unused-parameter
+                       $<$<CONFIG:Release>:-O3>)
+if(CMS_NATIVE_ARCH)
+  target_compile_options(cms_options INTERFACE -march=native)
+endif()
+target_include_directories(cms_options INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(cms_options INTERFACE Eigen3::Eigen)
+
+# ceres::Jet is header-only: take Ceres' include directories without linking libceres.
+add_library(cms_jet INTERFACE)
+target_include_directories(cms_jet INTERFACE ${CERES_INCLUDE_DIRS})
+target_compile_definitions(cms_jet INTERFACE GLOG_NO_ABBREVIATED_SEVERITIES)
+
+# Each area has its own CMakeLists.txt; an area not yet written is skipped.
+foreach(area core io online/qp online offline experiments)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()
+if(CMS_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
