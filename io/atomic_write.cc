@@ -1,0 +1,33 @@
+#include "io/atomic_write.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "io/errors.h"
+
+namespace cms {
+
+std::string TemporaryPathFor(const std::string& path) {
+  return path + ".tmp." + std::to_string(static_cast<long>(::getpid()));
+}
+
+void WriteFileAtomically(const std::string& path,
+                         const std::function<void(const std::string& tmp_path)>& write) {
+  const std::string tmp_path = TemporaryPathFor(path);
+  try {
+    write(tmp_path);
+  } catch (...) {
+    std::remove(tmp_path.c_str());
+    throw;
+  }
+  if (std::rename(tmp_path.c_str(), path.c_str()) != 0) {
+    const std::string reason = std::strerror(errno);
+    std::remove(tmp_path.c_str());
+    throw InputError(path + ": cannot replace the file with its new version (" + reason + ")");
+  }
+}
+
+}  // namespace cms
