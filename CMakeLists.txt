@@ -41,7 +41,7 @@ endif()
 
 # Common compile settings for every project target.
 add_library(cms_options INTERFACE)
-target_compile_options(cms_options INTERFACE -Wall -Wextra -Wno-unused-parameter
+target_compile_options(cms_options INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
                        $<$<CONFIG:Release>:-O3>)
 if(CMS_NATIVE_ARCH)
   target_compile_options(cms_options INTERFACE -march=native)

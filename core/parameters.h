@@ -1,0 +1,91 @@
+// Model and controller constants of the CyberMotion Simulator: paper Tables I-IV and the choices of
+// SPEC sections 1-6. Constants live here, apart from every buffer (Pinocchio's Model/Data split).
+// Defaults are compiled in; a config file (core/config.h) may override any of them.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "core/types.h"
+
+namespace cms {
+
+// One row of Table I (standard Denavit-Hartenberg): T_i^{i-1} = Rz(theta) Tz(d) Tx(a) Rx(alpha).
+// Revolute: theta = theta_sign * q_i + theta_offset, d constant.  Prismatic: d = d_offset + q_i,
+// theta = theta_offset.
+struct DhRow {
+  double a = 0.0;
+  double d = 0.0;  // constant d, or the offset added to q_i for a prismatic axis
+  double alpha = 0.0;
+  double theta_offset = 0.0;
+  double theta_sign = 1.0;
+  bool prismatic = false;
+};
+
+// Axis limits, Table II.
+struct AxisLimits {
+  VecAxes q_min, q_max;     // position
+  VecAxes v_max;            // |v| <= v_max
+  VecAxes v_max_terminal;   // |v_N| <= v_max,N at the end of the horizon
+  VecAxes u_max;            // |u| <= u_max (average acceleration, eq. 3)
+};
+
+// One channel of Table IV: H(s) = exp(-delay s) (b2 s^2 + b1 s + b0) / (s^2 + a1 s + a0).
+struct VibrationChannel {
+  double delay = 0.0;
+  double b2 = 0.0, b1 = 0.0, b0 = 0.0;
+  double a1 = 0.0, a0 = 0.0;
+};
+
+struct CmsParameters {
+  // SPEC 1: timing.
+  double sample_time = 0.012;  // t_s
+  int stage_steps = 4;         // m, stage length T = m t_s
+  int horizon = 60;            // N
+
+  // SPEC 2: kinematics.
+  std::array<DhRow, kNumDhAxes> dh;  // Table I
+  Vec3 head_offset;                  // p, head point in flange frame 6 [m]
+  Mat3 head_rotation;                // R_H6: columns are X_H, Y_H, Z_H in frame 6
+  double cabin_radius = 0.504;       // radius of the cabin's curved rail (axis 7) [m]
+  double cabin_zero = 1.55;          // q7 at which the cabin pitch phi is 0 [m]
+  Vec3 gravity;                      // g_W [m/s^2]
+
+  // Table II.
+  AxisLimits limits;
+
+  // Table III and SPEC 6: W_u = diag(w_u)^2, W_x = diag([w_q, w_v])^2, W_xN = diag([w_qN, w_vN])^2,
+  // W_y = diag(w_y)^2.
+  VecAxes w_u, w_q, w_v, w_q_terminal, w_v_terminal;
+  VecY w_y;
+  VecAxes q_neutral;  // x_neut = [q_neutral; 0]
+
+  // Table IV and SPEC 5: per-channel vibration of the specific force, and the plant's delay of omega_H.
+  std::array<VibrationChannel, 3> vibration;
+  double angular_velocity_delay = 0.072;
+
+  // SPEC 6, eq. (14) and Sec. III-D (online only).
+  int tightening_steps = 8;        // N_tight
+  double tightening_alpha = 0.10;  // alpha
+  double levenberg_marquardt = 1.0;  // beta
+
+  // The stage length T = m t_s.
+  double stage_time() const { return stage_steps * sample_time; }
+  // Upright rest value of the specific force f0 = (0, 0, -|g|) (SPEC 5).
+  Vec3 rest_specific_force() const { return Vec3(0.0, 0.0, -gravity.norm()); }
+  // x_neut = [q_neutral; 0].
+  VecX x_neutral() const {
+    VecX x = VecX::Zero();
+    x.head<kNumAxes>() = q_neutral;
+    return x;
+  }
+};
+
+// The paper's values (Tables I-IV) with the SPEC's choices.
+CmsParameters DefaultParameters();
+
+// Throws ConfigError naming the offending key if a value is non-finite, out of range, or
+// inconsistent (min > max, negative weight or limit, ...).
+void ValidateParameters(const CmsParameters& params);
+
+}  // namespace cms
