@@ -1,5 +1,6 @@
 #include "core/vibration.h"
 
+#include <Eigen/LU>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/axis_dynamics.h"
