@@ -2,7 +2,14 @@
 # signals (SPEC 7), and the cms_signal tool.
 add_library(cms_io
   atomic_write.cc
+  csv.cc
+  data_paths.cc
   h5_util.cc
+  imu_import.cc
+  recording.cc
+  signal_filter.cc
+  synthetic.cc
+  trajectory.cc
 )
 if(TARGET hdf5::hdf5_cpp)
   target_link_libraries(cms_io PUBLIC cms_options hdf5::hdf5_cpp hdf5::hdf5)
@@ -11,3 +18,8 @@ else()
   target_compile_definitions(cms_io PUBLIC ${HDF5_DEFINITIONS})
   target_link_libraries(cms_io PUBLIC cms_options ${HDF5_LIBRARIES})
 endif()
+# The bundled data (data/), so tools can default to the shipped real recording.
+target_compile_definitions(cms_io PRIVATE CMS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+add_executable(cms_signal cms_signal.cc)
+target_link_libraries(cms_signal PRIVATE cms_io gflags)

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
 #include "io/errors.h"
 
@@ -16,6 +17,12 @@ std::string TemporaryPathFor(const std::string& path) {
 
 void WriteFileAtomically(const std::string& path,
                          const std::function<void(const std::string& tmp_path)>& write) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  std::error_code error;
+  if (!parent.empty() && !std::filesystem::is_directory(parent, error)) {
+    throw InputError(path + ": cannot create the file, the folder '" + parent.string() +
+                     "' does not exist");
+  }
   const std::string tmp_path = TemporaryPathFor(path);
   try {
     write(tmp_path);

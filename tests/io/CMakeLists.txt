@@ -1,1 +1,11 @@
-cms_add_test(io_h5_util_test h5_util_test.cc LIBS cms_io)
+cms_add_test(io_tests
+  h5_util_test.cc
+  recording_io_test.cc
+  signal_filter_test.cc
+  synthetic_test.cc
+  imu_import_test.cc
+  cms_signal_cli_test.cc
+  LIBS cms_io)
+target_compile_definitions(io_tests PRIVATE CMS_SIGNAL_BIN="$<TARGET_FILE:cms_signal>"
+                           CMS_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_dependencies(io_tests cms_signal)
