@@ -7,7 +7,7 @@
 // Jacobian dy/d(q, v, u). The axis acceleration is the average acceleration u (eq. 3).
 //
 // The templates are defined in core/kinematics_impl.h and instantiated in core/kinematics.cc for
-// double and ceres::Jet<double, kNy + ...>; include the impl header only to instantiate another
+// double and ceres::Jet<double, 16> (the derivatives in (q, v)); include the impl header only to instantiate another
 // scalar type.
 #pragma once
 
@@ -31,12 +31,15 @@ struct HeadMotion {
   Vec3T<T> r;              // r_H^W
   Vec3T<T> omega_world;    // omega_W, [omega_W]x = R' R^T
   Vec3T<T> accel_world;    // r''_H^W with v' = u
+  // d r''_H^W / du: r'' is affine in u (column i: z x (r_H - p) for a revolute axis through p,
+  // z for a prismatic one, 0 for the cabin pitch about the head point). Filled on request only.
+  Eigen::Matrix<T, 3, kNumAxes> accel_input_gain;
 };
 
 // Forward recursion of orientation, angular velocity, angular acceleration and linear acceleration.
 template <typename T>
 void ComputeHeadMotion(const CmsParameters& params, const T* q, const T* v, const T* u,
-                       HeadMotion<T>* motion);
+                       HeadMotion<T>* motion, bool with_input_gain = false);
 
 // y = [f_H; omega_H] with f_H = R^T (g_W - r''), omega_H = R^T omega_W (eq. 8, 10). y has 6 entries.
 template <typename T>
@@ -45,7 +48,8 @@ void InertialOutput(const CmsParameters& params, const T* q, const T* v, const T
 // Convenience for double: y(x, u) with x = [q; v].
 VecY InertialOutput(const CmsParameters& params, const VecX& x, const VecU& u);
 
-// y(x, u) and, if jacobian is not null, dy/d(q, v, u) (6 x 24), exact, by ceres::Jet.
+// y(x, u) and, if jacobian is not null, dy/d(q, v, u) (6 x 24), exact: dy/d(q, v) by
+// ceres::Jet<double, 16> through the recursion, dy/du = [-R^T d r''/du; 0] since y is affine in u.
 VecY InertialOutputWithJacobian(const CmsParameters& params, const VecX& x, const VecU& u,
                                 OutputJacobian* jacobian);
 

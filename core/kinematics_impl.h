@@ -83,7 +83,7 @@ void HeadPose(const CmsParameters& params, const T* q, Mat3T<T>* R_out, Vec3T<T>
 
 template <typename T>
 void ComputeHeadMotion(const CmsParameters& params, const T* q, const T* v, const T* u,
-                       HeadMotion<T>* motion) {
+                       HeadMotion<T>* motion, bool with_input_gain) {
   using std::cos;
   using std::sin;
   using internal::Cross;
@@ -94,9 +94,12 @@ void ComputeHeadMotion(const CmsParameters& params, const T* q, const T* v, cons
   Vec3T<T> omega = Vec3T<T>::Zero();
   Vec3T<T> omega_dot = Vec3T<T>::Zero();
   Vec3T<T> accel = Vec3T<T>::Zero();
+  Vec3T<T> axis_dir[kNumDhAxes], axis_point[kNumDhAxes];  // joint axes, for accel_input_gain
   for (int i = 0; i < kNumDhAxes; ++i) {
     const DhRow& row = params.dh[i];
     const Vec3T<T> z = R.col(2);  // the joint axis of frame i is z_{i-1}
+    axis_dir[i] = z;
+    axis_point[i] = r;
     if (row.prismatic) {
       // d = d0 + q_i slides along z_{i-1}: Coriolis term 2 omega x z d' and z d''.
       const T theta = T(row.theta_offset);
@@ -131,6 +134,15 @@ void ComputeHeadMotion(const CmsParameters& params, const T* q, const T* v, cons
   const T phi = (q[7] - params.cabin_zero) / params.cabin_radius;
   omega += R_h0.col(1) * (v[7] / params.cabin_radius);
   motion->R = internal::TimesRy(R_h0, T(cos(phi)), T(sin(phi)));
+  if (with_input_gain) {
+    for (int i = 0; i < kNumDhAxes; ++i) {
+      const DhRow& row = params.dh[i];
+      motion->accel_input_gain.col(i) =
+          row.prismatic ? axis_dir[i]
+                        : Vec3T<T>(row.theta_sign * Cross(axis_dir[i], Vec3T<T>(r - axis_point[i])));
+    }
+    motion->accel_input_gain.col(7).setZero();
+  }
   motion->r = r;
   motion->omega_world = omega;
   motion->accel_world = accel;
