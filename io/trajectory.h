@@ -8,6 +8,8 @@
 #include <map>
 #include <string>
 
+#include "core/types.h"
+
 namespace cms {
 
 struct Trajectory {
@@ -25,8 +27,8 @@ struct Trajectory {
   std::map<std::string, std::string> string_attributes;
 };
 
-constexpr int kNumAxes = 8;
-constexpr int kNumOutputs = 6;
+// Axis and output counts come from the model core (n_a = 8, n_y = 6).
+constexpr int kNumOutputs = kNy;
 
 // Checks model, stage_time > 0, time strictly increasing and all shapes. Throws InputError whose
 // message starts with `where`.
