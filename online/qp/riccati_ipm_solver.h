@@ -1,0 +1,766 @@
+// Primal-dual interior-point solver (Mehrotra predictor-corrector) for the OCP QP of ocp_qp.h, with
+// each Newton system factorised by a backward Riccati recursion: O(N (nx + nu)^3) per iteration, linear
+// in the horizon. This replaces HPMPC, which the paper used for the feedback phase (Sec. III-D).
+//
+// Real time: every buffer is sized from N in the constructor; Solve() never allocates (checked by
+// tests/qp/riccati_ipm_solver_test.cc under an allocation guard).
+//
+// Structure: stages whose dynamics have the axis form of paper eq. (6),
+//     A = [[I, a I, 0], [0, I, 0], [A_w]],   B = [[c I], [d I], [B_w]]     (I of size nu, nx >= 2 nu),
+// where the rows A_w, B_w below the 2 nu axis rows are dense (the vibration model for nx = 22), use
+// kernels that replace the products with A and B by block additions. Detected per stage and per Solve();
+// any other stage uses dense kernels, so dense A_k, B_k stay correct.
+//
+// Initial value embedding: components of x_0 with equal bounds are eliminated (held at the bound, no
+// multipliers); if all of them are, the recursion never forms P_0.
+//
+// Newton system (one iteration; D = lam_l / t_l + lam_u / t_u on the bounded components):
+//   min 1/2 dz' (H + D) dz + g' dz   s.t.  dx_{k+1} = A_k dx_k + B_k du_k + e_k,
+// g = r_stat + (rc_l + lam_l res_l) / t_l - (rc_u + lam_u res_u) / t_u, e_k = dynamics residual,
+// solved by  Rbar_k = R_k + D_u + B'PB = L L',  Ls = L^{-1} (S_k + B'PA),  P_k = Q_k + D_x + A'PA - Ls'Ls.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "online/qp/ocp_qp.h"
+#include "online/qp/solver_types.h"
+
+namespace cms::qp {
+
+namespace internal {
+
+// Bounds of one stage's x or u and their interior-point variables. Infinite bounds are masked
+// (has_* = 0, slack 1, multiplier 0) so that every operation is a branch-free fixed-size array
+// expression.
+template <int n>
+struct BoundBlock {
+  using Vec = Eigen::Array<double, n, 1>;
+  Vec lower, upper;          // Finite bound values, 0 where masked.
+  Vec has_lower, has_upper;  // 1 where the bound is finite (and the component not eliminated).
+  Vec t_l, t_u;              // Slacks z - lower, upper - z (> 0).
+  Vec lam_l, lam_u;          // Multipliers (> 0).
+  Vec inv_t_l, inv_t_u;
+  Vec res_l, res_u;          // Primal residuals z - lower - t_l, upper - z - t_u.
+  Vec rc_l, rc_u;            // Complementarity right-hand side of the current phase.
+  Vec dt_l, dt_u, dlam_l, dlam_u;
+  Vec diag;                  // Barrier Hessian lam_l / t_l + lam_u / t_u.
+
+  // Loads bounds; components with eliminate = 1 get no bounds. Returns false if lower > upper.
+  template <typename V>
+  bool Load(const V& lo, const V& up, const Vec& eliminate) {
+    const auto l = lo.array();
+    const auto u = up.array();
+    if ((l > u).any()) return false;
+    has_lower = ((l > -kInfinity).template cast<double>()) * (1.0 - eliminate);
+    has_upper = ((u < kInfinity).template cast<double>()) * (1.0 - eliminate);
+    lower = (has_lower > 0.0).select(l, 0.0);
+    upper = (has_upper > 0.0).select(u, 0.0);
+    return true;
+  }
+
+  int Count() const { return static_cast<int>(has_lower.sum() + has_upper.sum()); }
+
+  // Projects z into the box shrunk by min(margin, width / 4), a point strictly inside where possible.
+  template <typename V>
+  void ProjectInside(double margin, V* z) const {
+    const Vec width = (has_lower * has_upper > 0.0).select(upper - lower, kInfinity);
+    const Vec shrink = (0.25 * width).min(margin);
+    Vec zz = z->array();
+    zz = (has_lower > 0.0).select(zz.max(lower + shrink), zz);
+    zz = (has_upper > 0.0).select(zz.min(upper - shrink), zz);
+    z->array() = zz;
+  }
+
+  // Slacks from z, at least min_slack; multipliers barrier / slack (cold) or given (warm).
+  template <typename V>
+  void InitSlacks(const V& z, double min_slack) {
+    t_l = (has_lower > 0.0).select((z.array() - lower).max(min_slack), 1.0);
+    t_u = (has_upper > 0.0).select((upper - z.array()).max(min_slack), 1.0);
+  }
+  void InitMultipliersFromBarrier(double barrier) {
+    lam_l = has_lower * barrier / t_l;
+    lam_u = has_upper * barrier / t_u;
+  }
+  template <typename V>
+  void InitMultipliers(const V& l, const V& u, double min_multiplier) {
+    lam_l = has_lower * l.array().max(min_multiplier);
+    lam_u = has_upper * u.array().max(min_multiplier);
+  }
+
+  template <typename V>
+  void Residuals(const V& z) {
+    res_l = has_lower * (z.array() - lower - t_l);
+    res_u = has_upper * (upper - z.array() - t_u);
+  }
+  double Complementarity() const { return (t_l * lam_l).sum() + (t_u * lam_u).sum(); }
+  double MaxAbsResidual() const { return std::max(res_l.abs().maxCoeff(), res_u.abs().maxCoeff()); }
+  double MaxMultiplier() const { return std::max(lam_l.maxCoeff(), lam_u.maxCoeff()); }
+  bool Finite() const { return t_l.allFinite() && t_u.allFinite() && lam_l.allFinite() && lam_u.allFinite(); }
+
+  void Barrier() {
+    inv_t_l = 1.0 / t_l;
+    inv_t_u = 1.0 / t_u;
+    diag = lam_l * inv_t_l + lam_u * inv_t_u;
+  }
+  void PredictorRhs() {
+    rc_l = t_l * lam_l;
+    rc_u = t_u * lam_u;
+  }
+  // Mehrotra's corrector: adds the second-order term of the predictor step and the centring target.
+  void CorrectorRhs(double sigma_mu) {
+    rc_l = t_l * lam_l + dt_l * dlam_l - has_lower * sigma_mu;
+    rc_u = t_u * lam_u + dt_u * dlam_u - has_upper * sigma_mu;
+  }
+  // The bounds' contribution to the reduced gradient g.
+  Vec Gradient() const {
+    return (rc_l + lam_l * res_l) * inv_t_l - (rc_u + lam_u * res_u) * inv_t_u;
+  }
+  template <typename V>
+  void RecoverSteps(const V& dz) {
+    dt_l = has_lower * (res_l + dz.array());
+    dt_u = has_upper * (res_u - dz.array());
+    dlam_l = -(rc_l + lam_l * dt_l) * inv_t_l;
+    dlam_u = -(rc_u + lam_u * dt_u) * inv_t_u;
+  }
+  // Largest alpha <= alpha_max keeping slacks and multipliers nonnegative.
+  double MaxStep(double alpha_max) const {
+    const double big = alpha_max;
+    double a = (dt_l < 0.0).select(-t_l / dt_l, big).minCoeff();
+    a = std::min(a, (dt_u < 0.0).select(-t_u / dt_u, big).minCoeff());
+    a = std::min(a, (dlam_l < 0.0).select(-lam_l / dlam_l, big).minCoeff());
+    a = std::min(a, (dlam_u < 0.0).select(-lam_u / dlam_u, big).minCoeff());
+    return std::min(a, alpha_max);
+  }
+  double ComplementarityAfter(double alpha) const {
+    return ((t_l + alpha * dt_l) * (lam_l + alpha * dlam_l)).sum() +
+           ((t_u + alpha * dt_u) * (lam_u + alpha * dlam_u)).sum();
+  }
+  void Step(double alpha) {
+    t_l += alpha * dt_l;
+    t_u += alpha * dt_u;
+    lam_l += alpha * dlam_l;
+    lam_u += alpha * dlam_u;
+  }
+};
+
+// The axis form of a stage's dynamics (see the file comment); on = false means dense.
+struct AxisDynamics {
+  bool on = false;
+  double a = 0.0, c = 0.0, d = 0.0;
+};
+
+}  // namespace internal
+
+template <int NX, int NU>
+class RiccatiIpmSolver {
+ public:
+  using Qp = OcpQp<NX, NU>;
+  using Solution = OcpQpSolution<NX, NU>;
+  using StateVector = typename Qp::StateVector;
+  using InputVector = typename Qp::InputVector;
+  using StateMatrix = typename Qp::StateMatrix;
+  using InputMatrix = typename Qp::InputMatrix;
+  using CrossMatrix = typename Qp::CrossMatrix;
+  using InputGain = typename Qp::InputGain;
+
+  // Sizes every buffer for horizon N. Throws std::invalid_argument for N < 1 or invalid options.
+  explicit RiccatiIpmSolver(int horizon, const SolverOptions& options = SolverOptions())
+      : N_(horizon) {
+    if (horizon < 1) throw std::invalid_argument("RiccatiIpmSolver: horizon N must be >= 1");
+    SetOptions(options);
+    xb_.resize(N_ + 1);
+    ub_.resize(N_);
+    x_.resize(N_ + 1);
+    u_.resize(N_);
+    pi_.resize(N_);
+    rx_.resize(N_ + 1);
+    ru_.resize(N_);
+    e_.resize(N_);
+    gx_.resize(N_ + 1);
+    gu_.resize(N_);
+    dx_.resize(N_ + 1);
+    du_.resize(N_);
+    dpi_.resize(N_);
+    P_.resize(N_ + 1);
+    p_.resize(N_ + 1);
+    Ls_.resize(N_);
+    w_.resize(N_);
+    llt_.resize(N_);
+    axis_.resize(N_);
+  }
+
+  // Replaces the options (throws std::invalid_argument if invalid). Reserves the iteration statistics,
+  // so it may allocate; call it outside the real-time loop.
+  void SetOptions(const SolverOptions& options) {
+    std::string why;
+    if (!options.IsValid(&why)) throw std::invalid_argument("RiccatiIpmSolver: " + why);
+    options_ = options;
+    summary_.iteration_stats.clear();
+    summary_.iteration_stats.reserve(options_.max_iterations + 1);
+  }
+  const SolverOptions& options() const { return options_; }
+  int horizon() const { return N_; }
+  const SolverSummary& summary() const { return summary_; }
+
+  // Solves qp. *solution is the warm start (read if options().warm_start != kCold) and receives the
+  // last iterate, whatever the status. Never allocates and never throws for any data; throws
+  // std::invalid_argument only if qp or solution has a horizon other than horizon() (a programming
+  // error, checked before any work).
+  SolverStatus Solve(const Qp& qp, Solution* solution) {
+    const auto start = std::chrono::steady_clock::now();
+    if (qp.N != N_ || solution == nullptr || solution->N != N_ ||
+        solution->x.size() != static_cast<std::size_t>(N_ + 1))
+      throw std::invalid_argument("RiccatiIpmSolver::Solve: horizon mismatch");
+    qp.CheckSizes();
+    summary_.status = SolverStatus::kNotSolved;
+    summary_.iterations = 0;
+    summary_.iteration_stats.clear();
+    summary_.objective = summary_.res_stationarity = summary_.res_equality =
+        summary_.res_inequality = summary_.mu = std::numeric_limits<double>::quiet_NaN();
+    const SolverStatus status = Run(qp, solution);
+    summary_.status = status;
+    summary_.objective = Objective(qp, *solution);
+    summary_.solve_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return status;
+  }
+
+ private:
+  static constexpr int NA = NU;           // Axes in the structured form.
+  static constexpr int NW = NX - 2 * NU;  // Dense rows below the axis rows (vibration states).
+  static constexpr bool kStructurable = NX >= 2 * NU;
+  using XBlock = internal::BoundBlock<NX>;
+  using UBlock = internal::BoundBlock<NU>;
+  using StateArray = Eigen::Array<double, NX, 1>;
+
+  SolverStatus Run(const Qp& qp, Solution* solution) {
+    if (!DataFinite(qp)) {
+      CopyOut(solution, /*iterate_valid=*/false);
+      return SolverStatus::kNonFiniteData;
+    }
+    if (!LoadBounds(qp)) {
+      CopyOut(solution, false);
+      return SolverStatus::kPrimalInfeasible;
+    }
+    DetectStructure(qp);
+    InitialPoint(qp, *solution);
+
+    SolverStatus status = SolverStatus::kMaxIterations;
+    for (int it = 0;; ++it) {
+      ComputeResiduals(qp);
+      IterationStats stats;
+      stats.iteration = it;
+      stats.mu = mu_;
+      stats.res_stationarity = res_stat_;
+      stats.res_equality = res_eq_;
+      stats.res_inequality = res_ineq_;
+      if (!(std::isfinite(mu_) && std::isfinite(res_stat_) && std::isfinite(res_eq_) &&
+            std::isfinite(res_ineq_))) {
+        status = SolverStatus::kNonFiniteIterate;
+        break;
+      }
+      if (res_stat_ <= options_.tol_stationarity && res_eq_ <= options_.tol_equality &&
+          res_ineq_ <= options_.tol_inequality && mu_ <= options_.tol_complementarity) {
+        status = SolverStatus::kSolved;
+        break;
+      }
+      if (it >= options_.max_iterations) {
+        status = Certificate(qp) ? SolverStatus::kPrimalInfeasible : SolverStatus::kMaxIterations;
+        break;
+      }
+      if (MaxMultiplier() > options_.infeasibility_multiplier_threshold && Certificate(qp)) {
+        status = SolverStatus::kPrimalInfeasible;
+        break;
+      }
+
+      for (auto& b : xb_) b.Barrier();
+      for (auto& b : ub_) b.Barrier();
+      if (!Factorize(qp)) {
+        status = SolverStatus::kNotConvex;
+        break;
+      }
+      // Predictor (affine scaling) step.
+      for (auto& b : xb_) b.PredictorRhs();
+      for (auto& b : ub_) b.PredictorRhs();
+      SolveNewton(qp);
+      const double alpha_aff = MaxStep(1.0);
+      double mu_aff = 0.0;
+      for (const auto& b : xb_) mu_aff += b.ComplementarityAfter(alpha_aff);
+      for (const auto& b : ub_) mu_aff += b.ComplementarityAfter(alpha_aff);
+      mu_aff /= std::max(num_bounds_, 1);
+      const double ratio = mu_ > 0.0 ? std::clamp(mu_aff / mu_, 0.0, 1.0) : 0.0;
+      const double sigma = ratio * ratio * ratio;
+      // Corrector step with the same factorisation.
+      for (auto& b : xb_) b.CorrectorRhs(sigma * mu_);
+      for (auto& b : ub_) b.CorrectorRhs(sigma * mu_);
+      SolveNewton(qp);
+      const double alpha = std::min(1.0, options_.fraction_to_boundary * MaxStep(1.0 / options_.fraction_to_boundary));
+      stats.alpha_affine = alpha_aff;
+      stats.sigma = sigma;
+      stats.alpha = alpha;
+      Record(stats);
+      if (!(alpha >= options_.min_step)) {  // Also catches NaN.
+        status = Certificate(qp) ? SolverStatus::kPrimalInfeasible : SolverStatus::kMinStep;
+        break;
+      }
+      TakeStep(alpha);
+      summary_.iterations = it + 1;
+    }
+    if (status != SolverStatus::kMinStep) {
+      IterationStats last;
+      last.iteration = summary_.iterations;
+      last.mu = mu_;
+      last.res_stationarity = res_stat_;
+      last.res_equality = res_eq_;
+      last.res_inequality = res_ineq_;
+      Record(last);
+    }
+    summary_.res_stationarity = res_stat_;
+    summary_.res_equality = res_eq_;
+    summary_.res_inequality = res_ineq_;
+    summary_.mu = mu_;
+    CopyOut(solution, true);
+    return status;
+  }
+
+  void Record(const IterationStats& stats) {
+    if (options_.record_iterations &&
+        summary_.iteration_stats.size() < summary_.iteration_stats.capacity())
+      summary_.iteration_stats.push_back(stats);
+  }
+
+  // ---- Setup of one solve -------------------------------------------------------------------------
+
+  template <typename V>
+  static bool BoundsValid(const V& lo, const V& up) {
+    return !lo.hasNaN() && !up.hasNaN() && !(lo.array() == kInfinity).any() &&
+           !(up.array() == -kInfinity).any();
+  }
+
+  static bool DataFinite(const Qp& qp) {
+    for (int k = 0; k <= qp.N; ++k) {
+      if (!qp.Q[k].allFinite() || !qp.q[k].allFinite() || !BoundsValid(qp.x_lower[k], qp.x_upper[k]))
+        return false;
+      if (k == qp.N) break;
+      if (!qp.S[k].allFinite() || !qp.R[k].allFinite() || !qp.r[k].allFinite() ||
+          !qp.A[k].allFinite() || !qp.B[k].allFinite() || !qp.b[k].allFinite() ||
+          !BoundsValid(qp.u_lower[k], qp.u_upper[k]))
+        return false;
+    }
+    return true;
+  }
+
+  bool LoadBounds(const Qp& qp) {
+    fixed0_ = (qp.x_lower[0].array() == qp.x_upper[0].array()).template cast<double>();
+    x0_all_fixed_ = (fixed0_ > 0.0).all();
+    summary_.x0_eliminated = x0_all_fixed_;
+    const StateArray none = StateArray::Zero();
+    const typename UBlock::Vec none_u = UBlock::Vec::Zero();
+    num_bounds_ = 0;
+    for (int k = 0; k <= N_; ++k) {
+      if (!xb_[k].Load(qp.x_lower[k], qp.x_upper[k], k == 0 ? fixed0_ : none)) return false;
+      num_bounds_ += xb_[k].Count();
+      if (k == N_) break;
+      if (!ub_[k].Load(qp.u_lower[k], qp.u_upper[k], none_u)) return false;
+      num_bounds_ += ub_[k].Count();
+    }
+    summary_.num_bounds = num_bounds_;
+    return true;
+  }
+
+  void DetectStructure(const Qp& qp) {
+    int count = 0;
+    for (int k = 0; k < N_; ++k) {
+      axis_[k] = internal::AxisDynamics();
+      if constexpr (kStructurable) {
+        if (options_.exploit_structure) axis_[k] = Detect(qp.A[k], qp.B[k]);
+      }
+      count += axis_[k].on ? 1 : 0;
+    }
+    summary_.num_structured_stages = count;
+  }
+
+  static internal::AxisDynamics Detect(const StateMatrix& A, const InputGain& B) {
+    internal::AxisDynamics s;
+    using AxisMatrix = Eigen::Matrix<double, NA, NA>;
+    const double a = A(0, NA), c = B(0, 0), d = B(NA, 0);
+    const AxisMatrix I = AxisMatrix::Identity();
+    const auto top = A.template topRows<2 * NA>();
+    bool ok = top.template block<NA, NA>(0, 0) == I && top.template block<NA, NA>(0, NA) == a * I &&
+              top.template block<NA, NA>(NA, 0).isZero(0.0) &&
+              top.template block<NA, NA>(NA, NA) == I &&
+              B.template topRows<NA>() == c * I && B.template middleRows<NA>(NA) == d * I;
+    if constexpr (NW > 0) ok = ok && top.template rightCols<NW>().isZero(0.0);
+    if (ok) {
+      s.on = true;
+      s.a = a;
+      s.c = c;
+      s.d = d;
+    }
+    return s;
+  }
+
+  void InitialPoint(const Qp& qp, const Solution& warm) {
+    const WarmStart mode = options_.warm_start;
+    const double margin = mode == WarmStart::kCold ? options_.initial_slack : options_.warm_start_min_slack;
+    const double min_slack = 1e-2 * margin;
+    for (int k = 0; k <= N_; ++k) {
+      StateVector& x = x_[k];
+      if (mode == WarmStart::kCold) {
+        x = k == 0 ? StateVector::Zero() : StateVector(MulA(qp, k - 1, x_[k - 1]) + MulB(qp, k - 1, u_[k - 1]) + qp.b[k - 1]);
+      } else {
+        x = warm.x[k];
+      }
+      if (k == 0) x = (fixed0_ > 0.0).select(qp.x_lower[0].array(), x.array()).matrix();
+      if (mode != WarmStart::kPrimalDual) xb_[k].ProjectInside(margin, &x);
+      xb_[k].InitSlacks(x, min_slack);
+      if (mode == WarmStart::kPrimalDual)
+        xb_[k].InitMultipliers(warm.lam_x_lower[k], warm.lam_x_upper[k], options_.warm_start_min_multiplier);
+      else
+        xb_[k].InitMultipliersFromBarrier(options_.initial_barrier);
+      if (k == N_) break;
+      InputVector& u = u_[k];
+      u = mode == WarmStart::kCold ? InputVector::Zero() : warm.u[k];
+      if (mode != WarmStart::kPrimalDual) ub_[k].ProjectInside(margin, &u);
+      ub_[k].InitSlacks(u, min_slack);
+      if (mode == WarmStart::kPrimalDual)
+        ub_[k].InitMultipliers(warm.lam_u_lower[k], warm.lam_u_upper[k], options_.warm_start_min_multiplier);
+      else
+        ub_[k].InitMultipliersFromBarrier(options_.initial_barrier);
+      pi_[k] = mode == WarmStart::kPrimalDual ? warm.pi[k] : StateVector::Zero();
+    }
+  }
+
+  // ---- Dynamics products, structured where the stage allows --------------------------------------
+
+  StateVector MulA(const Qp& qp, int k, const StateVector& x) const {
+    if constexpr (kStructurable) {
+      const internal::AxisDynamics& s = axis_[k];
+      if (s.on) {
+        StateVector y;
+        y.template head<NA>() = x.template head<NA>() + s.a * x.template segment<NA>(NA);
+        y.template segment<NA>(NA) = x.template segment<NA>(NA);
+        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.A[k].template bottomRows<NW>() * x;
+        return y;
+      }
+    }
+    return qp.A[k] * x;
+  }
+  StateVector MulB(const Qp& qp, int k, const InputVector& u) const {
+    if constexpr (kStructurable) {
+      const internal::AxisDynamics& s = axis_[k];
+      if (s.on) {
+        StateVector y;
+        y.template head<NA>() = s.c * u;
+        y.template segment<NA>(NA) = s.d * u;
+        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.B[k].template bottomRows<NW>() * u;
+        return y;
+      }
+    }
+    return qp.B[k] * u;
+  }
+  StateVector MulAT(const Qp& qp, int k, const StateVector& v) const {
+    if constexpr (kStructurable) {
+      const internal::AxisDynamics& s = axis_[k];
+      if (s.on) {
+        StateVector y;
+        if constexpr (NW > 0)
+          y.noalias() = qp.A[k].template bottomRows<NW>().transpose() * v.template tail<NW>();
+        else
+          y.setZero();
+        y.template head<NA>() += v.template head<NA>();
+        y.template segment<NA>(NA) += s.a * v.template head<NA>() + v.template segment<NA>(NA);
+        return y;
+      }
+    }
+    return qp.A[k].transpose() * v;
+  }
+  InputVector MulBT(const Qp& qp, int k, const StateVector& v) const {
+    if constexpr (kStructurable) {
+      const internal::AxisDynamics& s = axis_[k];
+      if (s.on) {
+        InputVector y = s.c * v.template head<NA>() + s.d * v.template segment<NA>(NA);
+        if constexpr (NW > 0)
+          y.noalias() += qp.B[k].template bottomRows<NW>().transpose() * v.template tail<NW>();
+        return y;
+      }
+    }
+    return qp.B[k].transpose() * v;
+  }
+
+  // ---- Residuals, certificate ----------------------------------------------------------------------
+
+  void ComputeResiduals(const Qp& qp) {
+    double stat = 0.0, eq = 0.0, ineq = 0.0, comp = 0.0;
+    for (int k = 0; k <= N_; ++k) {
+      StateVector& rx = rx_[k];
+      rx.noalias() = qp.Q[k] * x_[k];
+      rx += qp.q[k];
+      if (k < N_) {
+        rx.noalias() += qp.S[k].transpose() * u_[k];
+        rx += MulAT(qp, k, pi_[k]);
+      }
+      if (k > 0) rx -= pi_[k - 1];
+      rx.array() += xb_[k].lam_u - xb_[k].lam_l;
+      if (k == 0) rx.array() *= 1.0 - fixed0_;  // Eliminated components have no stationarity.
+      stat = std::max(stat, rx.template lpNorm<Eigen::Infinity>());
+      xb_[k].Residuals(x_[k]);
+      ineq = std::max(ineq, xb_[k].MaxAbsResidual());
+      comp += xb_[k].Complementarity();
+      if (k == N_) break;
+      InputVector& ru = ru_[k];
+      ru.noalias() = qp.S[k] * x_[k];
+      ru.noalias() += qp.R[k] * u_[k];
+      ru += qp.r[k] + MulBT(qp, k, pi_[k]);
+      ru.array() += ub_[k].lam_u - ub_[k].lam_l;
+      stat = std::max(stat, ru.template lpNorm<Eigen::Infinity>());
+      e_[k] = MulA(qp, k, x_[k]) + MulB(qp, k, u_[k]) + qp.b[k] - x_[k + 1];
+      eq = std::max(eq, e_[k].template lpNorm<Eigen::Infinity>());
+      ub_[k].Residuals(u_[k]);
+      ineq = std::max(ineq, ub_[k].MaxAbsResidual());
+      comp += ub_[k].Complementarity();
+    }
+    res_stat_ = stat;
+    res_eq_ = eq;
+    res_ineq_ = ineq;
+    mu_ = num_bounds_ > 0 ? comp / num_bounds_ : 0.0;
+    // NaN in an iterate shows up in the norms only if lpNorm propagates it; make sure it does.
+    if (!std::isfinite(comp)) mu_ = std::numeric_limits<double>::quiet_NaN();
+    for (int k = 0; k <= N_; ++k) {
+      if (!x_[k].allFinite() || (k < N_ && (!u_[k].allFinite() || !pi_[k].allFinite()))) {
+        res_stat_ = std::numeric_limits<double>::quiet_NaN();
+        break;
+      }
+    }
+  }
+
+  double MaxMultiplier() const {
+    double m = 0.0;
+    for (int k = 0; k <= N_; ++k) {
+      m = std::max(m, xb_[k].MaxMultiplier());
+      if (k == N_) break;
+      m = std::max(m, ub_[k].MaxMultiplier());
+      m = std::max(m, pi_[k].template lpNorm<Eigen::Infinity>());
+    }
+    return m;
+  }
+
+  // Farkas certificate of primal infeasibility from the current duals y = (pi, lam): the dual
+  // direction satisfies E'pi - lam_l + lam_u ~ 0 (relative to its size) and
+  // b'pi + lower'lam_l - upper'lam_u > 0, which no feasible (x, u) allows (see docs/qp.md).
+  bool Certificate(const Qp& qp) const {
+    const double scale = MaxMultiplier();
+    if (!(scale > 0.0) || !std::isfinite(scale)) return false;
+    double h_max = 0.0, value = 0.0;
+    for (int k = 0; k <= N_; ++k) {
+      const XBlock& xb = xb_[k];
+      StateVector h = (xb.lam_u - xb.lam_l).matrix();
+      if (k < N_) h += MulAT(qp, k, pi_[k]);
+      if (k > 0) h -= pi_[k - 1];
+      if (k == 0) {
+        // An eliminated component is an equality x_0 = x0bar with a free multiplier that absorbs h.
+        value += (fixed0_ * qp.x_lower[0].array() * h.array()).sum();
+        h.array() *= 1.0 - fixed0_;
+      }
+      h_max = std::max(h_max, h.template lpNorm<Eigen::Infinity>());
+      value += (xb.lower * xb.lam_l).sum() - (xb.upper * xb.lam_u).sum();
+      if (k == N_) break;
+      const UBlock& ubk = ub_[k];
+      InputVector hu = MulBT(qp, k, pi_[k]) + (ubk.lam_u - ubk.lam_l).matrix();
+      h_max = std::max(h_max, hu.template lpNorm<Eigen::Infinity>());
+      value += (ubk.lower * ubk.lam_l).sum() - (ubk.upper * ubk.lam_u).sum() + qp.b[k].dot(pi_[k]);
+    }
+    return h_max <= options_.infeasibility_tolerance * scale &&
+           value >= options_.infeasibility_margin * scale;
+  }
+
+  // ---- Riccati factorisation and solve ----------------------------------------------------------
+
+  // Factorises the Newton matrix for the current barrier diagonals. False if not positive definite.
+  bool Factorize(const Qp& qp) {
+    P_[N_] = qp.Q[N_];
+    P_[N_].diagonal() += xb_[N_].diag.matrix();
+    for (int k = N_ - 1; k >= 0; --k) {
+      const StateMatrix& P = P_[k + 1];
+      const StateMatrix& A = qp.A[k];
+      const InputGain& B = qp.B[k];
+      bool done = false;
+      if constexpr (kStructurable) {
+        const internal::AxisDynamics& s = axis_[k];
+        if (s.on) {
+          // M = P A: columns of P combined by the identity blocks, plus the dense rows A_w.
+          if constexpr (NW > 0)
+            M_.noalias() = P.template rightCols<NW>() * A.template bottomRows<NW>();
+          else
+            M_.setZero();
+          M_.template leftCols<NA>() += P.template leftCols<NA>();
+          M_.template middleCols<NA>(NA) += s.a * P.template leftCols<NA>() + P.template middleCols<NA>(NA);
+          // G = A' M.
+          if constexpr (NW > 0)
+            G_.noalias() = A.template bottomRows<NW>().transpose() * M_.template bottomRows<NW>();
+          else
+            G_.setZero();
+          G_.template topRows<NA>() += M_.template topRows<NA>();
+          G_.template middleRows<NA>(NA) += s.a * M_.template topRows<NA>() + M_.template middleRows<NA>(NA);
+          // B'M and B'PB.
+          BtM_ = s.c * M_.template topRows<NA>() + s.d * M_.template middleRows<NA>(NA);
+          PB_ = s.c * P.template leftCols<NA>() + s.d * P.template middleCols<NA>(NA);
+          if constexpr (NW > 0) {
+            BtM_.noalias() += B.template bottomRows<NW>().transpose() * M_.template bottomRows<NW>();
+            PB_.noalias() += P.template rightCols<NW>() * B.template bottomRows<NW>();
+          }
+          Rbar_ = s.c * PB_.template topRows<NA>() + s.d * PB_.template middleRows<NA>(NA);
+          if constexpr (NW > 0)
+            Rbar_.noalias() += B.template bottomRows<NW>().transpose() * PB_.template bottomRows<NW>();
+          done = true;
+        }
+      }
+      if (!done) {
+        M_.noalias() = P * A;
+        G_.noalias() = A.transpose() * M_;
+        BtM_.noalias() = B.transpose() * M_;
+        PB_.noalias() = P * B;
+        Rbar_.noalias() = B.transpose() * PB_;
+      }
+      Rbar_ += qp.R[k];
+      Rbar_.diagonal() += ub_[k].diag.matrix();
+      llt_[k].compute(Rbar_);
+      if (llt_[k].info() != Eigen::Success) return false;
+      Ls_[k] = qp.S[k] + BtM_;
+      llt_[k].matrixL().solveInPlace(Ls_[k]);
+      if (k > 0 || !x0_all_fixed_) {
+        StateMatrix& Pk = P_[k];
+        Pk = qp.Q[k] + G_;
+        Pk.diagonal() += xb_[k].diag.matrix();
+        Pk.noalias() -= Ls_[k].transpose() * Ls_[k];
+      }
+    }
+    if (!x0_all_fixed_) {
+      // Reduced system of the free components of x_0: fixed rows and columns replaced by identity.
+      M_ = P_[0];
+      for (int i = 0; i < NX; ++i) {
+        if (fixed0_(i) > 0.0) {
+          M_.row(i).setZero();
+          M_.col(i).setZero();
+          M_(i, i) = 1.0;
+        }
+      }
+      llt0_.compute(M_);
+      if (llt0_.info() != Eigen::Success) return false;
+    }
+    return true;
+  }
+
+  // Solves the Newton system for the current right-hand side (reduced gradient from the bounds'
+  // rc_*), then recovers the bound steps.
+  void SolveNewton(const Qp& qp) {
+    for (int k = 0; k <= N_; ++k) {
+      gx_[k] = rx_[k] + xb_[k].Gradient().matrix();
+      if (k < N_) gu_[k] = ru_[k] + ub_[k].Gradient().matrix();
+    }
+    p_[N_] = gx_[N_];
+    for (int k = N_ - 1; k >= 0; --k) {
+      StateVector pe = p_[k + 1];
+      pe.noalias() += P_[k + 1] * e_[k];
+      InputVector w = gu_[k] + MulBT(qp, k, pe);
+      llt_[k].matrixL().solveInPlace(w);
+      w_[k] = w;
+      if (k > 0 || !x0_all_fixed_) {
+        p_[k] = gx_[k] + MulAT(qp, k, pe);
+        p_[k].noalias() -= Ls_[k].transpose() * w;
+      }
+    }
+    if (x0_all_fixed_) {
+      dx_[0].setZero();
+    } else {
+      StateVector rhs = -p_[0];
+      rhs.array() *= 1.0 - fixed0_;
+      llt0_.solveInPlace(rhs);
+      dx_[0] = rhs;
+    }
+    for (int k = 0; k < N_; ++k) {
+      InputVector v = w_[k];
+      v.noalias() += Ls_[k] * dx_[k];
+      llt_[k].matrixU().solveInPlace(v);
+      du_[k] = -v;
+      dx_[k + 1] = MulA(qp, k, dx_[k]) + MulB(qp, k, du_[k]) + e_[k];
+      dpi_[k] = p_[k + 1];
+      dpi_[k].noalias() += P_[k + 1] * dx_[k + 1];
+    }
+    for (int k = 0; k <= N_; ++k) {
+      xb_[k].RecoverSteps(dx_[k]);
+      if (k < N_) ub_[k].RecoverSteps(du_[k]);
+    }
+  }
+
+  double MaxStep(double alpha_max) const {
+    double a = alpha_max;
+    for (const auto& b : xb_) a = std::min(a, b.MaxStep(a));
+    for (const auto& b : ub_) a = std::min(a, b.MaxStep(a));
+    return a;
+  }
+
+  void TakeStep(double alpha) {
+    for (int k = 0; k <= N_; ++k) {
+      x_[k] += alpha * dx_[k];
+      xb_[k].Step(alpha);
+      if (k == N_) break;
+      u_[k] += alpha * du_[k];
+      pi_[k] += alpha * dpi_[k];
+      ub_[k].Step(alpha);
+    }
+  }
+
+  void CopyOut(Solution* s, bool iterate_valid) const {
+    if (!iterate_valid) return;
+    for (int k = 0; k <= N_; ++k) {
+      s->x[k] = x_[k];
+      s->lam_x_lower[k] = xb_[k].lam_l.matrix();
+      s->lam_x_upper[k] = xb_[k].lam_u.matrix();
+      if (k == N_) break;
+      s->u[k] = u_[k];
+      s->pi[k] = pi_[k];
+      s->lam_u_lower[k] = ub_[k].lam_l.matrix();
+      s->lam_u_upper[k] = ub_[k].lam_u.matrix();
+    }
+  }
+
+  const int N_;
+  SolverOptions options_;
+  SolverSummary summary_;
+
+  // Problem-dependent setup of the current solve.
+  StateArray fixed0_ = StateArray::Zero();  // 1 for eliminated components of x_0.
+  bool x0_all_fixed_ = false;
+  int num_bounds_ = 0;
+  std::vector<internal::AxisDynamics> axis_;
+
+  // Iterate and residuals.
+  std::vector<XBlock> xb_;
+  std::vector<UBlock> ub_;
+  std::vector<StateVector> x_, rx_, gx_, dx_, pi_, dpi_, e_;
+  std::vector<InputVector> u_, ru_, gu_, du_;
+  double res_stat_ = 0.0, res_eq_ = 0.0, res_ineq_ = 0.0, mu_ = 0.0;
+
+  // Riccati factorisation: P_k, p_k, chol(Rbar_k), Ls_k = L^{-1} Sbar_k, w_k = L^{-1} rbar_k.
+  std::vector<StateMatrix> P_;
+  std::vector<StateVector> p_;
+  std::vector<CrossMatrix> Ls_;
+  std::vector<InputVector> w_;
+  std::vector<Eigen::LLT<InputMatrix>> llt_;
+  Eigen::LLT<StateMatrix> llt0_;
+  // Scratch of one stage.
+  StateMatrix M_, G_;
+  CrossMatrix BtM_;
+  InputGain PB_;
+  InputMatrix Rbar_;
+};
+
+}  // namespace cms::qp
