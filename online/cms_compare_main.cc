@@ -1,0 +1,206 @@
+// cms_compare: tracking quality of a closed-loop run against an offline solution of the same reference.
+//   cms_compare --run=RUN.h5 --offline=SOL.h5 [--config=FILE] [--measurement_shift=0.072]
+// Prints a Markdown table on stdout: per channel the RMS of /y_model (both files) and of the run's
+// /y_measured (raw and shifted back by the identified delay, paper Sec. VII) against each file's own
+// /y_reference, and the mean stage cost (eq. 12) of both with their ratio. See
+// docs/estimation_and_plant.md. Bad input exits with code 2 and a message naming the file.
+#include <gflags/gflags.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+
+#include "core/config.h"
+#include "core/parameters.h"
+#include "io/errors.h"
+#include "io/trajectory.h"
+#include "online/kalman_filter.h"
+#include "online/plant.h"
+#include "online/stage_cost.h"
+
+DEFINE_string(run, "", "Closed-loop run (Trajectory HDF5, sampled at t_s)");
+DEFINE_string(offline, "", "Offline solution (Trajectory HDF5, sampled at the stage length T)");
+DEFINE_string(config, "", "Config file for the weights of the stage cost (core keys; others are ignored)");
+DEFINE_double(measurement_shift, 0.072,
+              "Shift of /y_measured back in time before its second RMS [s] (paper Sec. VII: 72 ms)");
+
+namespace cms {
+namespace {
+
+constexpr int kExitBadInput = 2;
+const char* const kChannelNames[kNy] = {"f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z"};
+const char* const kChannelUnits[kNy] = {"m/s^2", "m/s^2", "m/s^2", "rad/s", "rad/s", "rad/s"};
+// Relative tolerance on the sample spacing of a uniformly sampled file (time stamps are sums or
+// products of t_s in floating point, far below this).
+constexpr double kUniformSpacingTolerance = 1e-3;
+
+// gflags exits with code 1 on unknown flags or unparsable values; check first so that bad input exits 2.
+void CheckFlagsBeforeParsing(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg.size() < 2 || arg[0] != '-') throw InputError("unexpected argument '" + arg + "'");
+    arg = arg.substr(arg[1] == '-' ? 2 : 1);
+    const size_t equals = arg.find('=');
+    const std::string name = arg.substr(0, equals);
+    if (name == "help" || name == "helpshort" || name == "helpfull" || name == "version") continue;
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) {
+      throw InputError("unknown flag --" + name + " (see --help)");
+    }
+    if (equals == std::string::npos) throw InputError("--" + name + " needs a value (--" + name + "=...)");
+    if (info.type == "double") {
+      const std::string value = arg.substr(equals + 1);
+      char* end = nullptr;
+      const double number = std::strtod(value.c_str(), &end);
+      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(number)) {
+        throw InputError("--" + name + ": '" + value + "' is not a finite number");
+      }
+    }
+  }
+}
+
+// Uniform sample spacing of a trajectory with at least two rows.
+double SampleSpacing(const Trajectory& t, const std::string& path) {
+  const Eigen::Index n = t.time.size();
+  if (n < 2) throw InputError(path + ": needs at least 2 rows, has " + std::to_string(n));
+  const double dt = (t.time(n - 1) - t.time(0)) / static_cast<double>(n - 1);
+  for (Eigen::Index i = 1; i < n; ++i) {
+    if (std::abs(t.time(i) - t.time(i - 1) - dt) > kUniformSpacingTolerance * dt) {
+      throw InputError(path + ": /time is not uniformly sampled (row " + std::to_string(i) + ")");
+    }
+  }
+  return dt;
+}
+
+// RMS over the rows in [t_begin, t_end] of outputs(i + shift) - y_reference(i), per channel; rows whose
+// shifted partner is past the end are skipped. `*rows` gets the number of rows used.
+VecY Rms(const Trajectory& t, const Eigen::MatrixXd& outputs, int shift, double t_begin, double t_end,
+         int* rows) {
+  VecY sum = VecY::Zero();
+  int count = 0;
+  for (Eigen::Index i = 0; i + shift < t.time.size(); ++i) {
+    if (t.time(i) < t_begin || t.time(i) > t_end) continue;
+    const VecY e = (outputs.row(i + shift) - t.y_reference.row(i)).transpose();
+    sum += e.cwiseAbs2();
+    ++count;
+  }
+  *rows = count;
+  if (count == 0) return VecY::Constant(std::nan(""));
+  return (sum / count).cwiseSqrt();
+}
+
+std::string Format(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", value);
+  return buffer;
+}
+
+CmsParameters LoadCompareParameters(const std::string& path) {
+  CmsParameters params = DefaultParameters();
+  if (path.empty()) return params;
+  ConfigFile config = ConfigFile::Load(path);
+  ApplyConfig(config, &params);
+  // The file may be the one the run used: take (and so validate) the estimation and plant keys too.
+  // Keys of other modules (the controller's) are ignored here, so CheckAllUsed is not called.
+  KalmanOptions kalman;
+  ApplyKalmanConfig(config, &kalman);
+  PlantOptions plant;
+  ApplyPlantConfig(config, &plant);
+  return params;
+}
+
+int Run() {
+  if (FLAGS_run.empty()) throw InputError("missing --run=RUN.h5 (a closed-loop run)");
+  if (FLAGS_offline.empty()) throw InputError("missing --offline=SOL.h5 (an offline solution)");
+  if (!(FLAGS_measurement_shift >= 0.0)) throw InputError("--measurement_shift must be >= 0");
+  const CmsParameters params = LoadCompareParameters(FLAGS_config);
+  const Trajectory run = ReadTrajectory(FLAGS_run);
+  const Trajectory offline = ReadTrajectory(FLAGS_offline);
+  const double dt_run = SampleSpacing(run, FLAGS_run);
+  const double dt_offline = SampleSpacing(offline, FLAGS_offline);
+
+  // Both must cover the same reference span, within one stage of the offline solution.
+  const double stage = std::max(dt_offline, offline.stage_time);
+  const double slack = stage * (1.0 + 1e-9);
+  const double run_begin = run.time(0), run_end = run.time(run.time.size() - 1);
+  const double offline_begin = offline.time(0), offline_end = offline.time(offline.time.size() - 1);
+  if (std::abs(run_begin - offline_begin) > slack || std::abs(run_end - offline_end) > slack) {
+    throw InputError(FLAGS_run + " covers [" + Format(run_begin) + ", " + Format(run_end) + "] s but " +
+                     FLAGS_offline + " covers [" + Format(offline_begin) + ", " + Format(offline_end) +
+                     "] s: the spans must agree within one stage (" + Format(stage) + " s)");
+  }
+  const double tolerance = 1e-9 * std::max(1.0, std::abs(run_end));
+  const double t_begin = std::max(run_begin, offline_begin) - tolerance;
+  const double t_end = std::min(run_end, offline_end) + tolerance;
+
+  const bool has_measured = run.y_measured.rows() != 0;
+  const int shift = static_cast<int>(std::lround(FLAGS_measurement_shift / dt_run));
+  int rows_run = 0, rows_offline = 0, rows_measured = 0, rows_shifted = 0;
+  const VecY rms_run = Rms(run, run.y_model, 0, t_begin, t_end, &rows_run);
+  const VecY rms_offline = Rms(offline, offline.y_model, 0, t_begin, t_end, &rows_offline);
+  VecY rms_measured = VecY::Zero(), rms_shifted = VecY::Zero();
+  if (has_measured) {
+    rms_measured = Rms(run, run.y_measured, 0, t_begin, t_end, &rows_measured);
+    rms_shifted = Rms(run, run.y_measured, shift, t_begin, t_end, &rows_shifted);
+  }
+  const VecX x_reference = params.x_neutral();
+  const double cost_run = MeanStageCost(params, run, x_reference, OutputSource::kModel, t_begin, t_end);
+  const double cost_offline =
+      MeanStageCost(params, offline, x_reference, OutputSource::kModel, t_begin, t_end);
+
+  std::cout << "# cms_compare\n\n"
+            << "- run: `" << FLAGS_run << "` (model " << run.model << ", " << run.time.size()
+            << " rows every " << Format(dt_run) << " s)\n"
+            << "- offline: `" << FLAGS_offline << "` (model " << offline.model << ", " << offline.time.size()
+            << " rows every " << Format(dt_offline) << " s)\n"
+            << "- time window: [" << Format(std::max(run_begin, offline_begin)) << ", "
+            << Format(std::min(run_end, offline_end)) << "] s (" << rows_run << " run rows, " << rows_offline
+            << " offline stages)\n"
+            << "- each trajectory is compared against its own /y_reference at its own sample times "
+               "(the run at t_s, the offline solution at its stage times)\n";
+  if (has_measured) {
+    std::cout << "- y_measured shifted: measurement at t + " << shift << " samples ("
+              << Format(shift * dt_run) << " s) against the reference at t\n";
+  }
+  std::cout << "\n## RMS tracking error\n\n| channel | unit | run y_model | offline y_model |";
+  if (has_measured) std::cout << " run y_measured | run y_measured shifted |";
+  std::cout << "\n|---|---|---|---|" << (has_measured ? "---|---|" : "") << "\n";
+  for (int c = 0; c < kNy; ++c) {
+    std::cout << "| " << kChannelNames[c] << " | " << kChannelUnits[c] << " | " << Format(rms_run(c)) << " | "
+              << Format(rms_offline(c)) << " |";
+    if (has_measured) std::cout << " " << Format(rms_measured(c)) << " | " << Format(rms_shifted(c)) << " |";
+    std::cout << "\n";
+  }
+  std::cout << "\n## Mean stage cost (eq. 12 with y_model, state reference x_neut; time average, no "
+               "terminal cost)\n\n"
+            << "| | run | offline | run / offline |\n|---|---|---|---|\n"
+            << "| mean stage cost | " << Format(cost_run) << " | " << Format(cost_offline) << " | "
+            << Format(cost_run / cost_offline) << " |\n";
+  return 0;
+}
+
+}  // namespace
+}  // namespace cms
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "compares a closed-loop run with an offline solution.\n"
+      "  cms_compare --run=run.h5 --offline=offline.h5 [--config=cms.cfg]\n"
+      "See docs/estimation_and_plant.md.");
+  try {
+    cms::CheckFlagsBeforeParsing(argc, argv);
+    gflags::ParseCommandLineFlags(&argc, &argv, true);
+    return cms::Run();
+  } catch (const cms::InputError& e) {
+    std::cerr << "cms_compare: error: " << e.what() << "\n";
+    return cms::kExitBadInput;
+  } catch (const cms::ConfigError& e) {
+    std::cerr << "cms_compare: error: " << e.what() << "\n";
+    return cms::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "cms_compare: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,41 @@
+// The stage cost of the optimal control problem (paper eq. 12, SPEC 6) evaluated on data, to compare a
+// closed-loop run with an offline solution (cms_compare):
+//   l(x, u) = ||y - y_hat||^2_{W_y} + ||x - x_hat||^2_{W_x} + ||u||^2_{W_u},
+//   W_y = diag(w_y)^2, W_x = diag([w_q; w_v])^2, W_u = diag(w_u)^2, reference input u_hat = 0.
+//
+// Comparing on the same footing: a closed-loop run is sampled at t_s, an offline solution at the stage
+// length T = m t_s. Their objectives are not comparable (the run has none; the offline one sums N
+// stages of length T plus a terminal cost). The mean stage cost below is the average of l over the
+// rows of a uniformly sampled trajectory, i.e. (1 / duration) * integral of l dt up to the sampling,
+// which does not depend on the sample time. The terminal cost l_N is not included.
+#pragma once
+
+#include <limits>
+
+#include "core/parameters.h"
+#include "core/types.h"
+#include "io/trajectory.h"
+
+namespace cms {
+
+// eq. (12) with u_hat = 0.
+double StageCost(const CmsParameters& params, const VecY& y, const VecY& y_reference, const VecX& x,
+                 const VecX& x_reference, const VecU& u);
+
+// Which output of a trajectory enters the stage cost.
+enum class OutputSource {
+  kModel,     // /y_model: the output of the model the controller used
+  kMeasured,  // /y_measured: the plant's IMU (closed-loop runs only)
+};
+const char* ToString(OutputSource source);
+
+// Mean of StageCost over the rows i of `trajectory` with t_begin <= time(i) <= t_end, with y the chosen
+// output, y_hat = /y_reference, x = [/q; /v], u = /u and the constant state reference x_reference
+// (x_neut for washout, SPEC 6). Throws InputError if kMeasured is asked of a trajectory without
+// /y_measured or if no row falls in the window.
+double MeanStageCost(const CmsParameters& params, const Trajectory& trajectory, const VecX& x_reference,
+                     OutputSource source = OutputSource::kModel,
+                     double t_begin = -std::numeric_limits<double>::infinity(),
+                     double t_end = std::numeric_limits<double>::infinity());
+
+}  // namespace cms

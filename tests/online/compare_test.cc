@@ -1,0 +1,282 @@
+// StageCost and MeanStageCost on hand-computed cases, and the cms_compare binary on two small hand-made
+// trajectories: the numbers of its table and the exit code 2 of every kind of bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/parameters.h"
+#include "io/errors.h"
+#include "io/h5_util.h"
+#include "io/trajectory.h"
+#include "online/stage_cost.h"
+
+#ifndef CMS_COMPARE_BIN
+#error "CMS_COMPARE_BIN must be defined by tests/online/components.cmake"
+#endif
+
+namespace cms {
+namespace {
+
+// Sums of a few squares of exactly representable numbers, and 6 printed significant digits.
+constexpr double kExact = 1e-12;
+constexpr double kPrinted = 1e-5;  // relative, for "%.6g"
+
+CmsParameters HandWeights() {
+  CmsParameters p = DefaultParameters();
+  p.w_y << 1, 2, 3, 4, 5, 6;
+  p.w_q.setConstant(0.5);
+  p.w_v.setConstant(2.0);
+  p.w_u.setConstant(0.1);
+  return p;
+}
+
+TEST(StageCost, HandComputedCases) {
+  const CmsParameters p = HandWeights();
+  const VecY y_ref = VecY::Zero();
+  const VecX x_ref = p.x_neutral();
+  // All on reference: zero.
+  EXPECT_EQ(StageCost(p, y_ref, y_ref, x_ref, x_ref, VecU::Zero()), 0.0);
+  // Output only: (1 * 1)^2 + (6 * 1)^2 = 37.
+  VecY y = VecY::Zero();
+  y(0) = 1.0;
+  y(5) = -1.0;
+  EXPECT_NEAR(StageCost(p, y, y_ref, x_ref, x_ref, VecU::Zero()), 37.0, kExact);
+  // State only: (0.5 * 2)^2 + (2 * 1)^2 = 5.
+  VecX x = x_ref;
+  x(0) += 2.0;
+  x(kNumAxes + 3) = 1.0;
+  EXPECT_NEAR(StageCost(p, y_ref, y_ref, x, x_ref, VecU::Zero()), 5.0, kExact);
+  // Input only, u_hat = 0: (0.1 * 10)^2 = 1.
+  VecU u = VecU::Zero();
+  u(2) = 10.0;
+  EXPECT_NEAR(StageCost(p, y_ref, y_ref, x_ref, x_ref, u), 1.0, kExact);
+  // All three add up.
+  EXPECT_NEAR(StageCost(p, y, y_ref, x, x_ref, u), 43.0, kExact);
+  // The reference is subtracted, not the output scaled: shifting both changes nothing.
+  EXPECT_NEAR(StageCost(p, y + VecY::Constant(3.0), y_ref + VecY::Constant(3.0), x, x_ref, u), 43.0, kExact);
+}
+
+// A trajectory of n rows every dt, at the neutral state, at rest, with y_reference(i) = ramp
+// (c + 1) t_i and y_model = y_reference + model_error(c).
+Trajectory MakeTrajectory(int n, double dt, const VecY& model_error) {
+  const CmsParameters p = DefaultParameters();
+  Trajectory t;
+  t.model = "SM";
+  t.stage_time = 0.048;
+  t.status = "solved";
+  t.time.resize(n);
+  t.q.resize(n, kNumAxes);
+  t.v = Eigen::MatrixXd::Zero(n, kNumAxes);
+  t.u = Eigen::MatrixXd::Zero(n, kNumAxes);
+  t.y_reference.resize(n, kNy);
+  t.y_model.resize(n, kNy);
+  for (int i = 0; i < n; ++i) {
+    t.time(i) = i * dt;
+    t.q.row(i) = p.q_neutral.transpose();
+    for (int c = 0; c < kNy; ++c) {
+      t.y_reference(i, c) = (c + 1) * t.time(i);
+      t.y_model(i, c) = t.y_reference(i, c) + model_error(c);
+    }
+  }
+  return t;
+}
+
+TEST(MeanStageCost, AveragesOverRowsAndWindow) {
+  const CmsParameters p = HandWeights();
+  VecY error = VecY::Zero();
+  error(1) = 0.5;  // (2 * 0.5)^2 = 1 per row
+  Trajectory t = MakeTrajectory(4, 0.012, error);
+  t.u(3, 0) = 10.0;  // row 3 adds (0.1 * 10)^2 = 1
+  EXPECT_NEAR(MeanStageCost(p, t, p.x_neutral()), (1.0 + 1.0 + 1.0 + 2.0) / 4.0, kExact);
+  // Window [0.012, 0.024]: rows 1 and 2 only.
+  EXPECT_NEAR(MeanStageCost(p, t, p.x_neutral(), OutputSource::kModel, 0.012, 0.024), 1.0, kExact);
+  // No /y_measured: asking for it is an error.
+  EXPECT_THROW(MeanStageCost(p, t, p.x_neutral(), OutputSource::kMeasured), InputError);
+  t.y_measured = t.y_reference;
+  EXPECT_NEAR(MeanStageCost(p, t, p.x_neutral(), OutputSource::kMeasured), 0.25, kExact);
+  // The same signal sampled four times finer has the same mean stage cost (the point of the average).
+  const Trajectory fine = MakeTrajectory(13, 0.003, error);
+  const Trajectory coarse = MakeTrajectory(4, 0.012, error);
+  EXPECT_NEAR(MeanStageCost(p, fine, p.x_neutral()), MeanStageCost(p, coarse, p.x_neutral()), kExact);
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+RunResult RunCompare(const std::string& arguments, bool with_stderr = true) {
+  const std::string command =
+      std::string("'") + CMS_COMPARE_BIN + "' " + arguments + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  RunResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  size_t read;
+  while ((read = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, read);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+std::string Scratch(const std::string& name) { return ::testing::TempDir() + "cms_compare_test_" + name; }
+
+// The cells of the table row whose first cell is `label`, without the label.
+std::vector<std::string> Row(const std::string& output, const std::string& label) {
+  std::istringstream in(output);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    std::string cell;
+    while (std::getline(row, cell, '|')) {
+      const auto b = cell.find_first_not_of(' '), e = cell.find_last_not_of(' ');
+      cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+    }
+    if (cells.size() > 2 && cells[0].empty() && cells[1] == label) return {cells.begin() + 2, cells.end()};
+  }
+  return {};
+}
+
+constexpr int kRunRows = 41;  // 0 .. 0.48 s at t_s
+constexpr double kTs = 0.012;
+constexpr int kOfflineRows = 11;  // 0 .. 0.48 s at T
+constexpr double kStage = 0.048;
+constexpr int kShift = 6;  // 72 ms / 12 ms
+
+class CmsCompareCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    run_path_ = Scratch("run.h5");
+    offline_path_ = Scratch("offline.h5");
+    for (int c = 0; c < kNy; ++c) {
+      run_error_(c) = 0.1 * (c + 1);
+      offline_error_(c) = 0.05 * (c + 1);
+    }
+    run_ = MakeTrajectory(kRunRows, kTs, run_error_);
+    // The measurement is the reference seen 72 ms late (held at its first value before).
+    run_.y_measured.resize(kRunRows, kNy);
+    for (int i = 0; i < kRunRows; ++i) run_.y_measured.row(i) = run_.y_reference.row(std::max(0, i - kShift));
+    WriteTrajectory(run_, run_path_);
+    offline_ = MakeTrajectory(kOfflineRows, kStage, offline_error_);
+    WriteTrajectory(offline_, offline_path_);
+  }
+  void TearDown() override {
+    std::remove(run_path_.c_str());
+    std::remove(offline_path_.c_str());
+  }
+  std::string run_path_, offline_path_;
+  VecY run_error_, offline_error_;
+  Trajectory run_, offline_;
+};
+
+TEST_F(CmsCompareCli, PrintsRmsAndMeanStageCost) {
+  const RunResult r = RunCompare("--run=" + run_path_ + " --offline=" + offline_path_, false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("its own /y_reference"), std::string::npos) << r.output;
+  const char* channels[kNy] = {"f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z"};
+  for (int c = 0; c < kNy; ++c) {
+    const std::vector<std::string> row = Row(r.output, channels[c]);
+    ASSERT_EQ(row.size(), 5u) << channels[c] << "\n" << r.output;  // unit and 4 numbers
+    // A constant error has that RMS.
+    EXPECT_NEAR(std::stod(row[1]), run_error_(c), kPrinted * run_error_(c)) << channels[c];
+    EXPECT_NEAR(std::stod(row[2]), offline_error_(c), kPrinted * offline_error_(c)) << channels[c];
+    // Raw measurement: error -(c+1) t_i for the first 6 rows, -(c+1) 0.072 after.
+    double sum = 0.0;
+    for (int i = 0; i < kRunRows; ++i) {
+      const double e = (c + 1) * (i < kShift ? i * kTs : kShift * kTs);
+      sum += e * e;
+    }
+    const double raw = std::sqrt(sum / kRunRows);
+    EXPECT_NEAR(std::stod(row[3]), raw, kPrinted * raw) << channels[c];
+    // Shifted back by 6 samples the measurement is the reference: 0.
+    EXPECT_NEAR(std::stod(row[4]), 0.0, kExact) << channels[c];
+  }
+  // Mean stage cost at the neutral state at rest: sum_c (w_y,c e_c)^2 per row.
+  const CmsParameters p = DefaultParameters();
+  const double cost_run = (p.w_y.array() * run_error_.array()).square().sum();
+  const double cost_offline = (p.w_y.array() * offline_error_.array()).square().sum();
+  const std::vector<std::string> cost = Row(r.output, "mean stage cost");
+  ASSERT_EQ(cost.size(), 3u) << r.output;
+  EXPECT_NEAR(std::stod(cost[0]), cost_run, kPrinted * cost_run);
+  EXPECT_NEAR(std::stod(cost[1]), cost_offline, kPrinted * cost_offline);
+  EXPECT_NEAR(std::stod(cost[2]), 4.0, kPrinted * 4.0);  // errors twice as large
+}
+
+TEST_F(CmsCompareCli, WithoutMeasurementThereAreNoMeasuredColumns) {
+  run_.y_measured.resize(0, kNy);
+  WriteTrajectory(run_, run_path_);
+  const RunResult r = RunCompare("--run=" + run_path_ + " --offline=" + offline_path_, false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(Row(r.output, "f_x").size(), 3u) << r.output;  // unit and 2 numbers
+}
+
+TEST_F(CmsCompareCli, ConfigChangesTheWeights) {
+  const std::string config = Scratch("weights.cfg");
+  std::ofstream(config) << "w_y = 2, 2, 2, 10, 10, 10\nkalman.initial_std_q = 0.5\nplant.seed = 3\n";
+  const RunResult r =
+      RunCompare("--run=" + run_path_ + " --offline=" + offline_path_ + " --config=" + config, false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  VecY w;
+  w << 2, 2, 2, 10, 10, 10;
+  const double cost_run = (w.array() * run_error_.array()).square().sum();
+  EXPECT_NEAR(std::stod(Row(r.output, "mean stage cost")[0]), cost_run, kPrinted * cost_run);
+  std::remove(config.c_str());
+}
+
+void ExpectBadInput(const std::string& arguments, const std::vector<std::string>& parts) {
+  const RunResult r = RunCompare(arguments);
+  EXPECT_EQ(r.exit_code, 2) << arguments << "\n" << r.output;
+  for (const std::string& part : parts) {
+    EXPECT_NE(r.output.find(part), std::string::npos) << "'" << part << "' not in:\n" << r.output;
+  }
+}
+
+TEST_F(CmsCompareCli, BadInputExitsWithTwoAndNamesTheFile) {
+  const std::string missing = Scratch("does_not_exist.h5");
+  ExpectBadInput("--run=" + missing + " --offline=" + offline_path_, {missing});
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + missing, {missing});
+  ExpectBadInput("--run=" + run_path_, {"--offline"});
+  ExpectBadInput("--offline=" + offline_path_, {"--run"});
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + offline_path_ + " --bogus=1", {"--bogus"});
+
+  // A file without the trajectory datasets.
+  const std::string wrong = Scratch("wrong_datasets.h5");
+  h5::WriteAtomically(wrong, [](H5::H5File& file) {
+    h5::WriteVector(file, "time", Eigen::VectorXd::LinSpaced(5, 0.0, 0.048));
+    h5::WriteAttribute(file, "model", "SM");
+    h5::WriteAttribute(file, "stage_time", 0.012);
+    h5::WriteAttribute(file, "status", "solved");
+    h5::WriteAttribute(file, "objective", 0.0);
+  });
+  ExpectBadInput("--run=" + wrong + " --offline=" + offline_path_, {wrong});
+  std::remove(wrong.c_str());
+
+  // An offline solution covering only half of the run: more than one stage apart at the end.
+  const std::string half = Scratch("half.h5");
+  WriteTrajectory(MakeTrajectory(6, kStage, offline_error_), half);
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + half, {half, run_path_, "one stage"});
+  // Starting two stages late.
+  Trajectory late = MakeTrajectory(kOfflineRows, kStage, offline_error_);
+  late.time.array() += 2 * kStage;
+  WriteTrajectory(late, half);
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + half, {half, "one stage"});
+  // Within one stage is accepted (the run's last rows past the last stage time).
+  WriteTrajectory(MakeTrajectory(kOfflineRows - 1, kStage, offline_error_), half);
+  EXPECT_EQ(RunCompare("--run=" + run_path_ + " --offline=" + half).exit_code, 0);
+  std::remove(half.c_str());
+
+  // A bad config value names the key.
+  const std::string config = Scratch("bad.cfg");
+  std::ofstream(config) << "w_y = 1, 2\n";
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + offline_path_ + " --config=" + config, {"w_y"});
+  std::remove(config.c_str());
+}
+
+}  // namespace
+}  // namespace cms
