@@ -1,0 +1,11 @@
+# cms_offline_lib: the offline optimizer (issue 4) -- the optimal control problem of paper eq. (11)-(13)
+# over a whole recording, solved by Ipopt with MUMPS; cms_offline: its command-line tool.
+add_library(cms_offline_lib
+  offline_problem.cc
+  offline_solver.cc
+  offline_trajectory.cc
+  output_hessian.cc)
+target_link_libraries(cms_offline_lib PUBLIC cms_core cms_io PkgConfig::IPOPT)
+
+add_executable(cms_offline cms_offline_main.cc)
+target_link_libraries(cms_offline PRIVATE cms_offline_lib gflags)

@@ -1,0 +1,171 @@
+// cms_offline: the best achievable cueing for a whole recording (issue 4). Solves the optimal
+// control problem of paper eq. (11)-(13) over every stage of the reference with Ipopt and writes
+// the optimal trajectory as a Trajectory file (SPEC 9) at the stage times.
+//
+//   cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] [--config=FILE]
+//               [--warm_start=SOL.h5] [--hessian=gauss-newton|exact|lbfgs] [--tol=1e-6]
+//               [--max_iter=1000] [--max_wall_time=0] [--quiet]
+//
+// Progress (iteration, objective, infeasibility, elapsed time) goes to stderr at most once a
+// second; the summary table to stdout. Exit codes: 0 solved, 1 not converged (the file is still
+// written and its status attribute says why), 2 bad input (the message names the file or flag).
+#include <gflags/gflags.h>
+#include <malloc.h>
+
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "core/config.h"
+#include "io/errors.h"
+#include "offline/offline_solver.h"
+#include "offline/solution_file.h"
+
+DEFINE_string(reference, "",
+              "reference recording (.h5 or .csv, SPEC 9), sampled at a multiple of ts");
+DEFINE_string(out, "", "output Trajectory file (.h5)");
+DEFINE_string(model, "sm", "sm (plain model) or am (augmented with the vibration model, Sec. VI)");
+DEFINE_int32(stage_steps, 4,
+             "m, stage length T = m ts (default: the config's stage_steps, else 4)");
+DEFINE_string(config, "", "parameter file overriding the defaults (core/config.h keys)");
+DEFINE_string(warm_start, "",
+              "an earlier solution file of the same model and length to start from");
+DEFINE_string(hessian, "gauss-newton", "gauss-newton, exact, or lbfgs");
+DEFINE_double(tol, 1e-6, "Ipopt convergence tolerance");
+DEFINE_int32(max_iter, 1000, "Ipopt iteration limit");
+DEFINE_double(max_wall_time, 0.0, "stop after this many seconds (0: no limit)");
+DEFINE_int32(print_level, 0, "Ipopt's own output level (0: none)");
+DEFINE_bool(quiet, false, "no progress lines");
+DEFINE_string(ipopt, "", "extra Ipopt options, 'name=value[,name=value...]' (for experiments)");
+
+namespace {
+
+constexpr int kExitSolved = 0;
+constexpr int kExitNotConverged = 1;
+constexpr int kExitBadInput = 2;
+
+[[noreturn]] void BadInput(const std::string& message) {
+  std::fprintf(stderr, "cms_offline: %s\n", message.c_str());
+  std::exit(kExitBadInput);
+}
+
+// gflags exits with 1 on an unknown flag, which would read as "not converged": check first.
+void RejectUnknownFlags(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const char* arg = argv[i];
+    if (arg[0] != '-')
+      BadInput(std::string("unexpected argument '") + arg + "' (flags are --name=value)");
+    while (*arg == '-') ++arg;
+    std::string name(arg, std::strcspn(arg, "="));
+    gflags::CommandLineFlagInfo info;
+    if (name == "help" || name == "helpfull" || name == "helpshort" || name == "version") continue;
+    if (gflags::GetCommandLineFlagInfo(name.c_str(), &info)) continue;
+    if (name.rfind("no", 0) == 0 && gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info) &&
+        info.type == "bool") {
+      continue;
+    }
+    BadInput("unknown flag --" + name + " (see --help)");
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // MUMPS allocates its factor workspace (tens of MB) at every factorization; glibc serves such
+  // blocks by fresh mmaps, and faulting the pages in again cost ~30 % of the solve. Keep them in
+  // the heap instead (the peak memory is the same).
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  gflags::SetUsageMessage(
+      "the optimal motion of the CMS for a whole recording (paper eq. 11-13, Ipopt)\n"
+      "  cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] ...");
+  RejectUnknownFlags(argc, argv);
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  if (FLAGS_reference.empty()) BadInput("--reference=REC.h5 is required");
+  if (FLAGS_out.empty()) BadInput("--out=SOL.h5 is required");
+
+  cms::OfflineOptions options;
+  if (!cms::ParseOfflineModel(FLAGS_model, &options.model)) {
+    BadInput("--model=" + FLAGS_model + ": expected sm or am");
+  }
+  if (!cms::ParseOfflineHessian(FLAGS_hessian, &options.hessian)) {
+    BadInput("--hessian=" + FLAGS_hessian + ": expected gauss-newton, exact or lbfgs");
+  }
+  options.tol = FLAGS_tol;
+  options.max_iter = FLAGS_max_iter;
+  options.max_wall_time = FLAGS_max_wall_time;
+  options.print_level = FLAGS_print_level;
+  std::stringstream extra(FLAGS_ipopt);
+  std::string item;
+  while (std::getline(extra, item, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0)
+      BadInput("--ipopt: expected name=value, got '" + item + "'");
+    options.ipopt_options.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+  }
+  std::string why;
+  if (!options.Validate(&why)) BadInput(why + " (--tol, --max_iter, --max_wall_time)");
+
+  cms::CmsParameters params;
+  try {
+    params = cms::LoadParameters(FLAGS_config);
+  } catch (const cms::ConfigError& e) {
+    BadInput(std::string("--config: ") + e.what());
+  }
+  if (!gflags::GetCommandLineFlagInfoOrDie("stage_steps").is_default || FLAGS_config.empty()) {
+    if (FLAGS_stage_steps < 1) BadInput("--stage_steps must be >= 1");
+    params.stage_steps = FLAGS_stage_steps;
+  }
+  options.stage_steps = params.stage_steps;
+
+  cms::Recording recording;
+  try {
+    recording = cms::ReadRecording(FLAGS_reference);
+    cms::StageReference(params, recording, options.stage_steps);
+  } catch (const cms::InputError& e) {
+    const std::string message = e.what();
+    // io's messages already start with the path; ours do not.
+    BadInput(message.rfind(FLAGS_reference, 0) == 0 ? message : FLAGS_reference + ": " + message);
+  }
+
+  cms::OfflineSolution warm;
+  if (!FLAGS_warm_start.empty()) {
+    try {
+      warm = cms::ReadOfflineSolution(FLAGS_warm_start);
+    } catch (const cms::InputError& e) {
+      BadInput(std::string("--warm_start: ") + e.what());
+    }
+  }
+
+  if (!FLAGS_quiet) {
+    options.progress = [](const cms::OfflineProgress& p) {
+      std::fprintf(stderr, "iter %4d  objective %.6e  inf_pr %.2e  inf_du %.2e  mu %.1e  %.1f s\n",
+                   p.iteration, p.objective, p.primal_infeasibility, p.dual_infeasibility,
+                   p.barrier_parameter, p.elapsed);
+    };
+  }
+  cms::OfflineSolution solution;
+  try {
+    solution =
+        cms::SolveOffline(params, recording, options, FLAGS_warm_start.empty() ? nullptr : &warm);
+  } catch (const cms::InputError& e) {
+    // The reference and the options were checked above: what is left is the warm start.
+    BadInput((FLAGS_warm_start.empty() ? std::string() : FLAGS_warm_start + ": ") + e.what());
+  }
+
+  try {
+    cms::WriteOfflineSolution(
+        solution, FLAGS_out,
+        {{"hessian", cms::ToString(options.hessian)}, {"reference", FLAGS_reference}});
+  } catch (const cms::InputError& e) {
+    BadInput(std::string("--out: ") + e.what());
+  }
+  std::cout << "model " << cms::ToString(solution.model) << ", T = " << solution.stage_time
+            << " s, hessian " << cms::ToString(options.hessian) << ", reference " << FLAGS_reference
+            << "\n"
+            << solution.summary.FullReport() << "written " << FLAGS_out << "\n";
+  return cms::Converged(solution.summary.status) ? kExitSolved : kExitNotConverged;
+}

@@ -1,0 +1,18 @@
+// Offline solutions as Trajectory files (SPEC 9), without including io/trajectory.h (which clashes
+// with core/types.h over cms::kNumAxes): use these where the core headers are needed too.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "offline/offline_solution.h"
+
+namespace cms {
+
+// WriteTrajectory(ToTrajectory(solution)) with extra string attributes. Throws InputError.
+void WriteOfflineSolution(const OfflineSolution& solution, const std::string& path,
+                          const std::map<std::string, std::string>& string_attributes = {});
+// FromTrajectory(ReadTrajectory(path), path). Throws InputError naming the file.
+OfflineSolution ReadOfflineSolution(const std::string& path);
+
+}  // namespace cms

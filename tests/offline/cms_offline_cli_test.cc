@@ -1,0 +1,123 @@
+// cms_offline as a user runs it: exit codes 0 / 1 / 2, messages naming the file, the output file.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "io/recording.h"
+#include "io/trajectory.h"
+#include "offline/offline_solver.h"
+#include "tests/offline/offline_test_util.h"
+
+namespace cms {
+namespace {
+
+using offline_testing::ScratchPath;
+using offline_testing::ShortPulse;
+
+struct CliRun {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+CliRun RunOffline(const std::string& args) {
+  const std::string command = std::string(CMS_OFFLINE_BIN) + " " + args + " 2>&1";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  std::string output;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe.get())) > 0)
+    output.append(buffer.data(), n);
+  const int status = pclose(pipe.release());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+class CmsOfflineCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    reference_ = ScratchPath("cli_ref.h5");
+    WriteRecording(ShortPulse(SignalChannel::kFx, SignalShape::kPulse, 2.0, 1.0), reference_);
+    out_ = ScratchPath("cli_sol.h5");
+  }
+  void TearDown() override {
+    std::remove(reference_.c_str());
+    std::remove(out_.c_str());
+  }
+  std::string reference_, out_;
+};
+
+TEST_F(CmsOfflineCliTest, SolvesWritesTheTrajectoryAndPrintsTheTable) {
+  const CliRun run = RunOffline("--reference=" + reference_ + " --out=" + out_);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("omega_z"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("iter    0"), std::string::npos) << run.output;  // progress
+  const Trajectory t = ReadTrajectory(out_);
+  EXPECT_EQ(t.model, "SM");
+  EXPECT_EQ(t.status, "solved");
+  EXPECT_DOUBLE_EQ(t.stage_time, 0.048);
+  EXPECT_GT(t.numeric_attributes.at("iterations"), 0);
+  EXPECT_TRUE(t.numeric_attributes.count("rms_f_x"));
+  EXPECT_TRUE(t.numeric_attributes.count("wall_time"));
+  // Warm start from it, AM file for an SM run is refused, and the length must match.
+  const CliRun warm =
+      RunOffline("--reference=" + reference_ + " --out=" + out_ + "2 --warm_start=" + out_);
+  EXPECT_EQ(warm.exit_code, 0) << warm.output;
+  const CliRun wrong_model = RunOffline("--reference=" + reference_ + " --out=" + out_ +
+                                        "2 --model=am --warm_start=" + out_);
+  EXPECT_EQ(wrong_model.exit_code, 2) << wrong_model.output;
+  EXPECT_NE(wrong_model.output.find(out_), std::string::npos) << wrong_model.output;
+  const CliRun wrong_length = RunOffline("--reference=" + reference_ + " --out=" + out_ +
+                                         "2 --stage_steps=2 --warm_start=" + out_);
+  EXPECT_EQ(wrong_length.exit_code, 2) << wrong_length.output;
+  std::remove((out_ + "2").c_str());
+}
+
+TEST_F(CmsOfflineCliTest, NotConvergedWritesTheFileAndExitsOne) {
+  const CliRun run =
+      RunOffline("--reference=" + reference_ + " --out=" + out_ + " --max_iter=2 --quiet");
+  EXPECT_EQ(run.exit_code, 1) << run.output;
+  const Trajectory t = ReadTrajectory(out_);
+  EXPECT_EQ(t.status, "max_iterations");
+}
+
+TEST_F(CmsOfflineCliTest, BadInputExitsTwoNamingTheFileOrFlag) {
+  Recording short_ref = ShortPulse(SignalChannel::kFx, SignalShape::kPulse, 2.0, 1.0);
+  short_ref.time.conservativeResize(3);
+  short_ref.specific_force.conservativeResize(3, 3);
+  short_ref.angular_velocity.conservativeResize(3, 3);
+  const std::string short_path = ScratchPath("cli_short.h5");
+  WriteRecording(short_ref, short_path);
+  CliRun run = RunOffline("--reference=" + short_path + " --out=" + out_);
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find(short_path), std::string::npos) << run.output;
+  std::remove(short_path.c_str());
+
+  Recording odd = ShortPulse(SignalChannel::kFx, SignalShape::kPulse, 2.0, 1.0);
+  odd.sample_time = 0.01;
+  for (Eigen::Index i = 0; i < odd.time.size(); ++i) odd.time[i] = i * 0.01;
+  const std::string odd_path = ScratchPath("cli_odd.h5");
+  WriteRecording(odd, odd_path);
+  run = RunOffline("--reference=" + odd_path + " --out=" + out_);
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("not an integer multiple"), std::string::npos) << run.output;
+  std::remove(odd_path.c_str());
+
+  run = RunOffline("--reference=/nonexistent/ref.h5 --out=" + out_);
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("/nonexistent/ref.h5"), std::string::npos) << run.output;
+  run = RunOffline("--reference=" + reference_ + " --out=" + out_ + " --model=xm");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("--model"), std::string::npos) << run.output;
+  run = RunOffline("--reference=" + reference_ + " --out=" + out_ + " --no_such_flag=1");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  run = RunOffline("--reference=" + reference_ + " --out=" + out_ +
+                   " --warm_start=/nonexistent/w.h5");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find("/nonexistent/w.h5"), std::string::npos) << run.output;
+}
+
+}  // namespace
+}  // namespace cms
