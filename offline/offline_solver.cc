@@ -467,7 +467,9 @@ OfflineSolution SolveOffline(const CmsParameters& params, const Recording& recor
   ipopt->SetIntegerValue("mumps_mem_percent", 10);
   ipopt->SetNumericValue("tol", options.tol);
   ipopt->SetIntegerValue("max_iter", options.max_iter);
-  // The cost carries 1/K (eq. 11): scaling by K makes the per-stage terms O(1) for Ipopt's tol.
+  // The cost carries 1/K (eq. 11), so its gradient entries are O(1/K): scaling by K makes them O(1)
+  // whatever the recording's length. Without it Ipopt failed (restoration) on a 1 rad/s yaw
+  // triangle at tol 1e-6 (docs/offline.md).
   ipopt->SetNumericValue("obj_scaling_factor", static_cast<double>(K));
   if (options.model == OfflineModel::kSm) ipopt->SetStringValue("jac_c_constant", "yes");
   if (options.hessian == OfflineHessian::kLbfgs) {

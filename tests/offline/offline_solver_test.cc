@@ -216,8 +216,8 @@ TEST(OfflineConsistencyTest, AmWithoutVibrationEqualsSm) {
   const OfflineSolution sm = SolveOffline(p, ref, options);
   options.model = OfflineModel::kAm;
   const OfflineSolution am = SolveOffline(p, ref, options);
-  ASSERT_EQ(sm.summary.status, OfflineStatus::kSolved);
-  ASSERT_EQ(am.summary.status, OfflineStatus::kSolved);
+  ASSERT_EQ(sm.summary.status, OfflineStatus::kSolved) << sm.summary.FullReport();
+  ASSERT_EQ(am.summary.status, OfflineStatus::kSolved) << am.summary.FullReport();
   // Same problem in other variables: both optima agree to the solver tolerance.
   constexpr double kSameSolution = 1e-5;
   EXPECT_NEAR(am.summary.objective, sm.summary.objective, 1e-7 * sm.summary.objective);

@@ -115,3 +115,8 @@ inline CmsParameters WithoutVibration(CmsParameters p) {
 
 }  // namespace offline_testing
 }  // namespace cms
+
+namespace cms {
+// Status names in GoogleTest messages.
+inline void PrintTo(OfflineStatus status, std::ostream* os) { *os << ToString(status); }
+}  // namespace cms
