@@ -33,7 +33,8 @@ DEFINE_int32(stage_steps, 4,
 DEFINE_string(config, "", "parameter file overriding the defaults (core/config.h keys)");
 DEFINE_string(warm_start, "",
               "an earlier solution file of the same model and length to start from");
-DEFINE_string(hessian, "gauss-newton", "gauss-newton, exact, or lbfgs");
+DEFINE_string(hessian, "gauss-newton",
+              "gauss-newton, exact, lbfgs, or hybrid (Gauss-Newton, then exact)");
 DEFINE_double(tol, 1e-6, "Ipopt convergence tolerance");
 DEFINE_int32(max_iter, 1000, "Ipopt iteration limit");
 DEFINE_double(max_wall_time, 0.0, "stop after this many seconds (0: no limit)");
@@ -92,7 +93,7 @@ int main(int argc, char** argv) {
     BadInput("--model=" + FLAGS_model + ": expected sm or am");
   }
   if (!cms::ParseOfflineHessian(FLAGS_hessian, &options.hessian)) {
-    BadInput("--hessian=" + FLAGS_hessian + ": expected gauss-newton, exact or lbfgs");
+    BadInput("--hessian=" + FLAGS_hessian + ": expected gauss-newton, exact, lbfgs or hybrid");
   }
   options.tol = FLAGS_tol;
   options.max_iter = FLAGS_max_iter;

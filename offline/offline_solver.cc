@@ -57,13 +57,15 @@ std::string ToString(OfflineHessian hessian) {
       return "exact";
     case OfflineHessian::kLbfgs:
       return "lbfgs";
+    case OfflineHessian::kHybrid:
+      return "hybrid";
   }
   return "unknown";
 }
 
 bool ParseOfflineHessian(const std::string& text, OfflineHessian* hessian) {
-  for (OfflineHessian h :
-       {OfflineHessian::kGaussNewton, OfflineHessian::kExact, OfflineHessian::kLbfgs}) {
+  for (OfflineHessian h : {OfflineHessian::kGaussNewton, OfflineHessian::kExact,
+                           OfflineHessian::kLbfgs, OfflineHessian::kHybrid}) {
     if (text == ToString(h)) {
       *hessian = h;
       return true;
@@ -119,6 +121,7 @@ bool OfflineOptions::Validate(std::string* error) const {
     return fail("max_wall_time must be >= 0 and finite (0: no limit)");
   }
   if (!(progress_interval >= 0.0)) return fail("progress_interval must be >= 0");
+  if (!(hybrid_switch_mu > 0.0)) return fail("hybrid_switch_mu must be positive");
   if (initial_state && !initial_state->allFinite()) return fail("initial_state is not finite");
   if (derivative_test != "none" && derivative_test != "first-order" &&
       derivative_test != "second-order") {
@@ -361,6 +364,9 @@ class OfflineTnlp : public Ipopt::TNLP {
                              const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities* ip_cq) override {
     iterations_ = iter;
+    if (options_.hessian == OfflineHessian::kHybrid && mu <= options_.hybrid_switch_mu) {
+      mode_ = HessianMode::kExact;
+    }
     const double elapsed = Seconds(t0_);
     last_progress_ = {static_cast<int>(iter), obj_value, inf_pr, inf_du, mu, elapsed};
     have_progress_ = true;

@@ -29,8 +29,11 @@ enum class OfflineHessian {
   kGaussNewton,  // sum J' W J of the least-squares cost; the AM dynamics' curvature is dropped
   kExact,        // exact Hessian of the Lagrangian (second-order jets; slow)
   kLbfgs,        // Ipopt's limited-memory quasi-Newton
+  // Gauss-Newton until the barrier parameter reaches hybrid_switch_mu, then exact: removes the
+  // linearly convergent tail of Gauss-Newton on long recordings.
+  kHybrid,
 };
-std::string ToString(OfflineHessian hessian);  // "gauss-newton", "exact", "lbfgs"
+std::string ToString(OfflineHessian hessian);  // "gauss-newton", "exact", "lbfgs", "hybrid"
 bool ParseOfflineHessian(const std::string& text, OfflineHessian* hessian);
 
 // Progress of Ipopt, reported at most once per OfflineOptions::progress_interval.
@@ -50,7 +53,8 @@ struct OfflineOptions {
   OfflineHessian hessian = OfflineHessian::kGaussNewton;
   double tol = 1e-6;  // Ipopt tol (on the scaled NLP error, see docs/offline.md)
   int max_iter = 1000;
-  double max_wall_time = 0.0;  // [s]; 0: no limit
+  double max_wall_time = 0.0;      // [s]; 0: no limit
+  double hybrid_switch_mu = 1e-9;  // kHybrid: switch to the exact Hessian below this mu
   // x_0 of eq. (11); unset: the neutral state x_neut. w_0 = 0 always.
   std::optional<VecX> initial_state;
   // Called from Ipopt's iteration callback, at most once per progress_interval seconds, and once at

@@ -303,6 +303,8 @@ TEST(OfflineOptionsTest, ValidateRejectsNonsense) {
   o.hessian = OfflineHessian::kExact;
   EXPECT_TRUE(o.Validate(&why));
   OfflineHessian h;
+  EXPECT_TRUE(ParseOfflineHessian("hybrid", &h));
+  EXPECT_EQ(h, OfflineHessian::kHybrid);
   EXPECT_TRUE(ParseOfflineHessian("lbfgs", &h));
   EXPECT_EQ(h, OfflineHessian::kLbfgs);
   EXPECT_FALSE(ParseOfflineHessian("newton", &h));
@@ -340,7 +342,7 @@ TEST(OfflineSolverTest, LbfgsRunsAndDescends) {
   EXPECT_LT(lbfgs.summary.max_dynamics_violation, 1e-9);
 }
 
-TEST(OfflineSolverTest, ExactHessianReachesTheGaussNewtonOptimum) {
+TEST(OfflineSolverTest, ExactAndHybridHessiansReachTheGaussNewtonOptimum) {
   const CmsParameters p = DefaultParameters();
   Recording ref = ShortPulse(SignalChannel::kFz, SignalShape::kPulse, 1.0, 0.5);
   OfflineOptions options;
@@ -351,6 +353,11 @@ TEST(OfflineSolverTest, ExactHessianReachesTheGaussNewtonOptimum) {
   const OfflineSolution exact = SolveOffline(p, ref, options);
   ASSERT_EQ(exact.summary.status, OfflineStatus::kSolved) << exact.summary.FullReport();
   EXPECT_NEAR(exact.summary.objective, gn.summary.objective, 1e-6 * gn.summary.objective);
+  options.hessian = OfflineHessian::kHybrid;
+  options.hybrid_switch_mu = 1e-6;  // switch early, so that the exact part surely runs
+  const OfflineSolution hybrid = SolveOffline(p, ref, options);
+  ASSERT_EQ(hybrid.summary.status, OfflineStatus::kSolved) << hybrid.summary.FullReport();
+  EXPECT_NEAR(hybrid.summary.objective, gn.summary.objective, 1e-6 * gn.summary.objective);
 }
 
 }  // namespace
