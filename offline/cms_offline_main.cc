@@ -3,7 +3,7 @@
 // the optimal trajectory as a Trajectory file (SPEC 9) at the stage times.
 //
 //   cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] [--config=FILE]
-//               [--warm_start=SOL.h5] [--hessian=gauss-newton|exact|lbfgs] [--tol=1e-6]
+//               [--warm_start=SOL.h5] [--hessian=gauss-newton|exact|lbfgs|hybrid] [--tol=1e-6]
 //               [--max_iter=1000] [--max_wall_time=0] [--quiet]
 //
 // Progress (iteration, objective, infeasibility, elapsed time) goes to stderr at most once a
