@@ -10,7 +10,8 @@ namespace cms {
 
 using OutputHessian = Eigen::Matrix<double, kNumOutputArgs, kNumOutputArgs>;  // 24 x 24, (q, v, u)
 
-// sum_i weights_i d^2 y_i / d(q, v, u)^2 at (x, u). Slow (about a millisecond); exact.
+// sum_i weights_i d^2 y_i / d(q, v, u)^2 at (x, u). Exact; relies on y being affine in u (checked
+// by the central-difference tests). About 0.2 ms.
 OutputHessian WeightedOutputHessian(const CmsParameters& params, const VecX& x, const VecU& u,
                                     const VecY& weights);
 
