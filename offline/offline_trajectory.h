@@ -3,8 +3,6 @@
 // status, objective, and numeric attributes iterations, wall_time, stage_steps, sample_time,
 // rms_<channel>, max_dynamics_violation; string attributes ipopt_status, hessian (if given).
 //
-// This header includes io/trajectory.h, which (for now) redefines cms::kNumAxes of core/types.h: a
-// file that needs the core too uses offline/solution_file.h instead.
 #pragma once
 
 #include <string>

@@ -1,5 +1,4 @@
-// Offline solutions as Trajectory files (SPEC 9), without including io/trajectory.h (which clashes
-// with core/types.h over cms::kNumAxes): use these where the core headers are needed too.
+// Offline solutions as Trajectory files (SPEC 9), for callers that need no Trajectory struct.
 #pragma once
 
 #include <map>
