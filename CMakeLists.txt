@@ -42,6 +42,7 @@ endif()
 # Common compile settings for every project target.
 add_library(cms_options INTERFACE)
 target_compile_options(cms_options INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
+                       -Wno-uninitialized  # GCC 12 false positives in Eigen's AVX-512 reductions (GCC PR 105593)
                        $<$<CONFIG:Release>:-O3>)
 if(CMS_NATIVE_ARCH)
   target_compile_options(cms_options INTERFACE -march=native)

@@ -3,3 +3,9 @@ if(CMS_BUILD_BENCHMARKS)
   add_executable(cms_core_bench bench/core_bench.cc)
   target_link_libraries(cms_core_bench PRIVATE cms_core benchmark::benchmark)
 endif()
+
+# The paper's Table V in simulation (writes docs/results.md; see experiments/reproduce_table5.sh).
+if(TARGET cms_online)
+  add_executable(cms_table5 table5/table5.cc)
+  target_link_libraries(cms_table5 PRIVATE cms_online gflags)
+endif()

@@ -24,10 +24,12 @@ constexpr int kNumKalmanMeasurements = kNumAxes + 2;
 struct KalmanOptions {
   // Standard deviations of the process noise per step t_s, per axis, in axis units (m or rad, and
   // m/s or rad/s). Small: the position controller follows the increments closely, so the model (2)
-  // is nearly exact; the velocity term also absorbs the filter's ignorance of the true acceleration
-  // profile within one sample.
-  VecAxes process_noise_q = VecAxes::Constant(1e-5);
-  VecAxes process_noise_v = VecAxes::Constant(1e-3);
+  // is nearly exact. The velocity estimate enters the command directly (Delta = t_s v0 + t_s^2 u0,
+  // eq. 4): a filter that trusts the 1e-3 velocity sensor more than the model passes that noise on
+  // to the axes (in closed loop on the bundled recording, process_noise_v = 1e-3 made axis 7 jitter
+  // and raised the mean stage cost ~100 times over 1e-5).
+  VecAxes process_noise_q = VecAxes::Constant(1e-6);
+  VecAxes process_noise_v = VecAxes::Constant(1e-5);
   // Standard deviations of the sensors: position encoders of all 8 axes, velocity of axes 0 and 7.
   VecAxes measurement_noise_q = VecAxes::Constant(1e-4);
   Eigen::Vector2d measurement_noise_v = Eigen::Vector2d::Constant(1e-3);

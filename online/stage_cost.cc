@@ -1,5 +1,8 @@
 #include "online/stage_cost.h"
 
+#include "core/axis_dynamics.h"
+#include "core/kinematics.h"
+#include "core/vibration.h"
 #include "io/errors.h"
 
 namespace cms {
@@ -49,6 +52,57 @@ double MeanStageCost(const CmsParameters& params, const Trajectory& t, const Vec
   }
   if (count == 0) throw InputError("no trajectory row in the time window");
   return sum / count;
+}
+
+Trajectory SamplePlanAtSampleTime(const CmsParameters& params, const Trajectory& plan,
+                                  const Eigen::MatrixXd& y_reference_at_ts) {
+  const double ts = params.sample_time;
+  const int m = static_cast<int>(std::lround(plan.stage_time / ts));
+  if (m < 1 || std::abs(m * ts - plan.stage_time) > 1e-9) {
+    throw InputError("plan stage_time " + std::to_string(plan.stage_time) +
+                     " s is not a multiple of t_s = " + std::to_string(ts) + " s");
+  }
+  const int K = static_cast<int>(plan.time.size()) - 1;
+  const int n = K * m + 1;
+  if (y_reference_at_ts.rows() < n || y_reference_at_ts.cols() != kNy) {
+    throw InputError("reference at t_s has " + std::to_string(y_reference_at_ts.rows()) +
+                     " rows, the plan needs " + std::to_string(n));
+  }
+  const bool augmented = plan.model == "AM";
+  const AugmentedModel am(params, 1);
+  Trajectory out = plan;
+  out.time.resize(n);
+  out.q.resize(n, kNumAxes);
+  out.v.resize(n, kNumAxes);
+  out.u.resize(n, kNumAxes);
+  out.y_model.resize(n, kNy);
+  out.y_reference = y_reference_at_ts.topRows(n);
+  out.y_measured.resize(0, kNy);
+  out.timing_preparation.resize(0);
+  out.timing_feedback.resize(0);
+  VecXAug x = VecXAug::Zero();
+  x.head<kNumAxes>() = plan.q.row(0).transpose();
+  x.segment<kNumAxes>(kNumAxes) = plan.v.row(0).transpose();
+  for (int i = 0; i < n; ++i) {
+    const VecU u = i < K * m ? VecU(plan.u.row(i / m).transpose()) : VecU::Zero();
+    out.time[i] = plan.time[0] + i * ts;
+    out.q.row(i) = x.head<kNumAxes>().transpose();
+    out.v.row(i) = x.segment<kNumAxes>(kNumAxes).transpose();
+    out.u.row(i) = u.transpose();
+    if (augmented) {
+      VecY y;
+      am.Output(x.data(), u.data(), y.data());
+      out.y_model.row(i) = y.transpose();
+      VecXAug next;
+      am.Transition(x.data(), u.data(), next.data());
+      x = next;
+    } else {
+      const VecX xs = x.head<kNx>();
+      out.y_model.row(i) = InertialOutput(params, xs, u).transpose();
+      x.head<kNx>() = StageTransitionA(ts, 1) * xs + StageTransitionB(ts, 1) * u;
+    }
+  }
+  return out;
 }
 
 }  // namespace cms

@@ -38,4 +38,15 @@ double MeanStageCost(const CmsParameters& params, const Trajectory& trajectory, 
                      double t_begin = -std::numeric_limits<double>::infinity(),
                      double t_end = std::numeric_limits<double>::infinity());
 
+// A plan on the stage grid (an offline solution: rows at t0 + k T, input u_k held over stage k) as
+// the motion the robot would really make, sampled at t_s: K m + 1 rows, states simulated sample by
+// sample (eq. 5), y_model from the plan's model (SM: y of eq. 10; AM: y_v of eq. 16 with w simulated
+// from 0), y_reference = the first K m + 1 rows of y_reference_at_ts (a closed-loop run's reference of
+// the same recording). The mean stage cost of this trajectory and of a closed-loop run measure both on
+// the same t_s grid; at the stage times alone an offline plan looks better than the motion it makes,
+// because the reference changes inside a stage. Throws InputError if the plan's stage_time is not a
+// multiple of t_s or the reference has fewer rows.
+Trajectory SamplePlanAtSampleTime(const CmsParameters& params, const Trajectory& plan,
+                                  const Eigen::MatrixXd& y_reference_at_ts);
+
 }  // namespace cms

@@ -11,6 +11,10 @@ function(cms_add_test name)
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Allocation guard for the real-time tests (tests/common/allocation_counter.h).
+add_library(cms_test_alloc STATIC ${CMAKE_CURRENT_SOURCE_DIR}/common/allocation_counter.cc)
+target_link_libraries(cms_test_alloc PUBLIC cms_options)
+
 foreach(area core io qp offline online)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})

@@ -1,6 +1,7 @@
 // Parameter files (core/config.h): overrides apply, and every kind of bad value is rejected with a
 // message that names the key.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
@@ -86,7 +87,7 @@ TEST(Config, MissingFile) {
 }
 
 TEST(Config, LoadFromFile) {
-  const std::string path = ::testing::TempDir() + "cms_config_test.cfg";
+  const std::string path = ::testing::TempDir() + std::to_string(::getpid()) + "_cms_config_test.cfg";
   {
     std::ofstream out(path);
     out << "horizon = 30\n";

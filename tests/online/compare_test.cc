@@ -2,6 +2,7 @@
 // trajectories: the numbers of its table and the exit code 2 of every kind of bad input.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
@@ -124,7 +125,10 @@ RunResult RunCompare(const std::string& arguments, bool with_stderr = true) {
   return result;
 }
 
-std::string Scratch(const std::string& name) { return ::testing::TempDir() + "cms_compare_test_" + name; }
+// Per-process names: ctest runs the test cases of this file in parallel processes.
+std::string Scratch(const std::string& name) {
+  return ::testing::TempDir() + "cms_compare_test_" + std::to_string(::getpid()) + "_" + name;
+}
 
 // The cells of the table row whose first cell is `label`, without the label.
 std::vector<std::string> Row(const std::string& output, const std::string& label) {

@@ -1,0 +1,15 @@
+# Online RTI controller (paper Sec. III-D), its estimation, plant simulator and tools; the QP solver
+# is in qp/ (added from the top level).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/components.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/components.cmake)  # Kalman filter, plant, stage cost, cms_compare
+endif()
+
+add_library(cms_online
+  rti_controller.cc
+  safety_filter.cc
+  closed_loop.cc)
+target_link_libraries(cms_online PUBLIC cms_core cms_qp cms_io cms_online_components)
+
+add_executable(cms_online_bin cms_online_main.cc)
+set_target_properties(cms_online_bin PROPERTIES OUTPUT_NAME cms_online)
+target_link_libraries(cms_online_bin PRIVATE cms_online gflags)

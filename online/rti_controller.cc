@@ -1,0 +1,268 @@
+#include "online/rti_controller.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace cms {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+RtiOptions::RtiOptions() {
+  // An RTI step needs a good Newton direction, not 1e-8 accuracy: SI-scaled residuals of 1e-7
+  // are far below what the plant resolves, and cost few iterations.
+  qp.tol_stationarity = 1e-7;
+  qp.tol_equality = 1e-7;
+  qp.tol_inequality = 1e-7;
+  qp.tol_complementarity = 1e-7;
+  qp.max_iterations = 40;
+}
+
+bool RtiOptions::IsValid(std::string* why) const {
+  if (!qp.IsValid(why)) return false;
+  if (!(accept_max_iterations_residual >= 0.0)) {
+    if (why) *why = "accept_max_iterations_residual must be >= 0";
+    return false;
+  }
+  return true;
+}
+
+const char* ToString(RtiStatus status) {
+  switch (status) {
+    case RtiStatus::kNotStarted: return "not_started";
+    case RtiStatus::kOk: return "ok";
+    case RtiStatus::kFallback: return "fallback";
+  }
+  return "unknown";
+}
+
+std::string RtiSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "steps=" << steps << " fallbacks=" << fallbacks << " limited_commands=" << limited_commands
+      << " mean_qp_iterations="
+      << (steps > 0 ? static_cast<double>(qp_iteration_total) / steps : 0.0);
+  return out.str();
+}
+
+template <typename Model>
+RtiController<Model>::RtiController(const CmsParameters& params, const RtiOptions& options)
+    : params_(params),
+      options_(options),
+      model_(params, params.stage_steps),
+      safety_(params),
+      N_(params.horizon),
+      m_(params.stage_steps),
+      qp_(params.horizon),
+      solution_(params.horizon),
+      solver_(params.horizon, options.qp) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("RtiController: " + why);
+  ValidateParameters(params_);
+  x_bar_.assign(N_ + 1, State::Zero());
+  u_bar_.assign(N_, VecU::Zero());
+  x_reference_.assign(N_ + 1, params_.x_neutral());
+  gain_x_.assign(N_, Eigen::Matrix<double, NX, kNy>::Zero());
+  gain_u_.assign(N_, Eigen::Matrix<double, kNu, kNy>::Zero());
+  q_base_.assign(N_ + 1, Eigen::Matrix<double, NX, 1>::Zero());
+  r_base_.assign(N_, VecU::Zero());
+  State x0 = State::Zero();
+  x0.template head<kNx>() = params_.x_neutral();
+  Reset(x0);
+}
+
+template <typename Model>
+void RtiController<Model>::Reset(const State& x0) {
+  for (auto& x : x_bar_) x = x0;
+  for (auto& u : u_bar_) u.setZero();
+  for (auto& x : x_reference_) x = params_.x_neutral();
+  x_command_ = x0.template head<kNx>();
+  prepared_ = false;
+  needs_shift_ = false;
+  last_ = RtiStepStats();
+  summary_ = RtiSummary();
+}
+
+template <typename Model>
+void RtiController<Model>::SetWorkingTrajectory(const std::vector<State>& x,
+                                                const std::vector<VecU>& u) {
+  if (static_cast<int>(x.size()) != N_ + 1 || static_cast<int>(u.size()) != N_) {
+    throw std::invalid_argument("RtiController::SetWorkingTrajectory: needs N + 1 states and N inputs");
+  }
+  x_bar_ = x;
+  u_bar_ = u;
+  x_command_ = x[0].template head<kNx>();
+  prepared_ = false;
+  needs_shift_ = false;
+}
+
+template <typename Model>
+void RtiController<Model>::SetCommandState(const VecX& x_command) {
+  if (!x_command.allFinite()) throw std::invalid_argument("RtiController: command state not finite");
+  x_command_ = x_command;
+}
+
+template <typename Model>
+void RtiController<Model>::ShiftWorkingTrajectory() {
+  for (int k = 0; k < N_; ++k) x_bar_[k] = model_.StepOneSample(x_bar_[k], u_bar_[k]);
+  x_bar_[N_] = model_.StepOneSample(x_bar_[N_], VecU::Zero());
+  const double w_next = 1.0 / m_;
+  for (int k = 0; k + 1 < N_; ++k) u_bar_[k] = (1.0 - w_next) * u_bar_[k] + w_next * u_bar_[k + 1];
+}
+
+template <typename Model>
+void RtiController<Model>::Prepare() {
+  const auto start = Clock::now();
+  if (needs_shift_) {
+    ShiftWorkingTrajectory();
+    needs_shift_ = false;
+  }
+  const AxisLimits& lim = params_.limits;
+  const double s = 1.0 / N_;  // eq. (11): (1/N) sum_k l_k + l_N
+  const VecY wy2 = params_.w_y.cwiseAbs2();
+  VecX wx2;
+  wx2 << params_.w_q.cwiseAbs2(), params_.w_v.cwiseAbs2();
+  VecX wxN2;
+  wxN2 << params_.w_q_terminal.cwiseAbs2(), params_.w_v_terminal.cwiseAbs2();
+  const VecU wu2 = params_.w_u.cwiseAbs2();
+  const double beta = params_.levenberg_marquardt;
+  // eq. (14): x_min,k = x_min + alpha min(k, N_tight) / (2 N_tight) (x_max - x_min), likewise x_max.
+  VecX x_min, x_max;
+  x_min << lim.q_min, -lim.v_max;
+  x_max << lim.q_max, lim.v_max;
+  const int n_tight = params_.tightening_steps;
+  const auto tightening = [&](int k) {
+    return n_tight > 0 ? params_.tightening_alpha * std::min(k, n_tight) / (2.0 * n_tight) : 0.0;
+  };
+
+  for (int k = 0; k < N_; ++k) {
+    const State& x = x_bar_[k];
+    const VecU& u = u_bar_[k];
+    model_.Linearize(x, u, &lin_);
+    const Eigen::Matrix<double, kNy, NX> WC_x = wy2.asDiagonal() * lin_.C_x;
+    const Eigen::Matrix<double, kNy, kNu> WC_u = wy2.asDiagonal() * lin_.C_u;
+    auto& Q = qp_.Q[k];
+    Q.noalias() = (2.0 * s) * lin_.C_x.transpose() * WC_x;
+    Q.template topLeftCorner<kNx, kNx>().diagonal() += (2.0 * s) * wx2;
+    qp_.S[k].noalias() = (2.0 * s) * lin_.C_u.transpose() * WC_x;
+    auto& R = qp_.R[k];
+    R.noalias() = (2.0 * s) * lin_.C_u.transpose() * WC_u;
+    // The Levenberg-Marquardt term sits inside the 1/N of eq. (11), (1/N) sum_k (l_k + beta ||du_k||^2):
+    // outside it, beta = 1 outweighs the tracking term ~20 times and the controller lags
+    // (docs/online.md has the measurements).
+    R.diagonal() += (2.0 * s) * (wu2 + VecU::Constant(beta));
+    // Gradients at the working point, without the reference (added in Feedback).
+    q_base_[k].noalias() = (2.0 * s) * WC_x.transpose() * lin_.y;
+    q_base_[k].template head<kNx>() +=
+        (2.0 * s) * wx2.cwiseProduct(x.template head<kNx>() - x_reference_[k]);
+    r_base_[k].noalias() = (2.0 * s) * (WC_u.transpose() * lin_.y + wu2.cwiseProduct(u));
+    gain_x_[k].noalias() = (-2.0 * s) * WC_x.transpose();
+    gain_u_[k].noalias() = (-2.0 * s) * WC_u.transpose();
+    // Dynamics in increments: dx_{k+1} = A dx_k + B du_k + (F(x_bar_k, u_bar_k) - x_bar_{k+1}).
+    qp_.A[k] = lin_.A;
+    qp_.B[k] = lin_.B;
+    qp_.b[k] = lin_.x_next - x_bar_[k + 1];
+    qp_.u_lower[k] = -lim.u_max - u;
+    qp_.u_upper[k] = lim.u_max - u;
+    if (k > 0) {
+      const double t = tightening(k);
+      qp_.x_lower[k].template head<kNx>() = x_min + t * (x_max - x_min) - x.template head<kNx>();
+      qp_.x_upper[k].template head<kNx>() = x_max - t * (x_max - x_min) - x.template head<kNx>();
+    }
+  }
+  // Terminal stage: l_N = ||x_N - x_hat_N||^2_{W_xN} (eq. 13), |v_N| <= v_max,N.
+  {
+    const State& x = x_bar_[N_];
+    qp_.Q[N_].setZero();
+    qp_.Q[N_].template topLeftCorner<kNx, kNx>().diagonal() = 2.0 * wxN2;
+    q_base_[N_].setZero();
+    q_base_[N_].template head<kNx>() = 2.0 * wxN2.cwiseProduct(x.template head<kNx>() - x_reference_[N_]);
+    const double t = tightening(N_);
+    VecX lo = x_min + t * (x_max - x_min);
+    VecX hi = x_max - t * (x_max - x_min);
+    lo.tail<kNumAxes>() = lo.tail<kNumAxes>().cwiseMax(-lim.v_max_terminal);
+    hi.tail<kNumAxes>() = hi.tail<kNumAxes>().cwiseMin(lim.v_max_terminal);
+    qp_.x_lower[N_].template head<kNx>() = lo - x.template head<kNx>();
+    qp_.x_upper[N_].template head<kNx>() = hi - x.template head<kNx>();
+  }
+  qp_.q[N_] = q_base_[N_];
+  prepared_ = true;
+  last_.preparation_time_s = Seconds(start);
+}
+
+template <typename Model>
+RtiCommand RtiController<Model>::Feedback(const State& x0_estimate,
+                                          const std::vector<VecY>& reference) {
+  if (static_cast<int>(reference.size()) < N_) {
+    throw std::invalid_argument("RtiController::Feedback: reference needs N + 1 stage values");
+  }
+  if (!prepared_) Prepare();
+  const auto start = Clock::now();
+  for (int k = 0; k < N_; ++k) {
+    qp_.q[k].noalias() = q_base_[k] + gain_x_[k] * reference[k];
+    qp_.r[k].noalias() = r_base_[k] + gain_u_[k] * reference[k];
+  }
+  qp_.FixInitialState(x0_estimate - x_bar_[0]);  // initial value embedding
+  const qp::SolverStatus qp_status = solver_.Solve(qp_, &solution_);
+  const qp::SolverSummary& qs = solver_.summary();
+  bool accept = qp_status == qp::SolverStatus::kSolved ||
+                (qp_status == qp::SolverStatus::kMaxIterations &&
+                 std::max({qs.res_stationarity, qs.res_equality, qs.res_inequality, qs.mu}) <=
+                     options_.accept_max_iterations_residual);
+  if (fault_ == InjectedFault::kQpFailure) accept = false;
+  if (fault_ == InjectedFault::kNonFiniteSolution) {
+    solution_.u[0][0] = std::numeric_limits<double>::quiet_NaN();
+  }
+  fault_ = InjectedFault::kNone;
+  bool finite = true;
+  for (int k = 0; k < N_ && finite; ++k) finite = solution_.x[k].allFinite() && solution_.u[k].allFinite();
+  finite = finite && solution_.x[N_].allFinite();
+
+  last_.qp_status = qp_status;
+  last_.qp_iterations = qs.iterations;
+  last_.qp_objective = qs.objective;
+  if (accept && finite) {
+    for (int k = 0; k <= N_; ++k) x_bar_[k] += solution_.x[k];
+    for (int k = 0; k < N_; ++k) u_bar_[k] += solution_.u[k];
+    last_.status = RtiStatus::kOk;
+  } else {
+    // Follow the previous plan (shifted in Prepare), from the state we are really in.
+    ++summary_.fallbacks;
+    last_.status = RtiStatus::kFallback;
+  }
+  x_bar_[0] = x0_estimate;
+  // eq. (4) from the estimate, re-expressed from the commanded state and made safe there.
+  const double ts = params_.sample_time;
+  const VecAxes v0 = x0_estimate.template segment<kNumAxes>(kNumAxes);
+  const VecAxes v_cmd = x_command_.tail<kNumAxes>();
+  const VecU u_desired = u_bar_[0] + (v0 - v_cmd) / ts;
+  VecU u_safe;
+  last_.command_limited = safety_.Filter(x_command_, u_desired, &u_safe);
+  if (last_.command_limited) ++summary_.limited_commands;
+  RtiCommand command;
+  command.increment = PositionIncrement(ts, v_cmd, u_safe);
+  command.command_acceleration = u_safe;
+  command.acceleration = (command.increment - ts * v0) / (ts * ts);
+  u_bar_[0] = command.acceleration;
+  x_command_.head<kNumAxes>() += command.increment;
+  x_command_.tail<kNumAxes>() = command.increment / ts;
+  ++summary_.steps;
+  summary_.qp_iteration_total += qs.iterations;
+  prepared_ = false;
+  needs_shift_ = true;
+  last_.feedback_time_s = Seconds(start);
+  return command;
+}
+
+template class RtiController<PlainStageModel>;
+template class RtiController<AugmentedStageModel>;
+
+}  // namespace cms

@@ -1,0 +1,175 @@
+// The real-time iteration (RTI) controller of paper Sec. III-D: at every position-controller sample
+// t_s one Gauss-Newton QP of problem (11)-(14) is solved around a working trajectory on the stage
+// grid t0 + k T (T = m t_s), in two separately timed phases (acados style):
+//
+//   Prepare():  shifts the working trajectory by t_s (if a feedback has happened since the last
+//               preparation), linearises outputs and stage transitions along it (jets) and builds the
+//               QP in the increments (dx_k, du_k): Gauss-Newton Hessian blocks
+//                 Q_k = 2/N (C_x' W_y C_x + W_x),  S_k = 2/N C_u' W_y C_x,
+//                 R_k = 2/N (C_u' W_y C_u + W_u + beta I)        (beta: the Levenberg-Marquardt term),
+//               gradients without the reference, the dynamics gaps, the tightened bounds of eq. (14)
+//               and the terminal velocity bound |v_N| <= v_max,N.
+//   Feedback(x0, reference): adds the reference to the gradients, embeds the initial value
+//               dx_0 = x0 - x_bar_0, solves the QP, updates the working trajectory, and returns the
+//               position increment Delta = t_s v0 + t_s^2 u0 (eq. 4) at once, after the safety filter.
+//
+// The shift by t_s on the 48 ms grid (docs/online.md): the new stage k starts at t0 + t_s + k T. Its
+// state is the old plan sampled there, x_bar_k <- Phi_ts(x_bar_k, u_bar_k) (one sample of constant
+// input, exact for a consistent plan: x_bar_0 becomes the state the plant reaches under the command
+// just sent), and its input is the old plan's average over the new stage window,
+// u_bar_k <- ((m - 1) u_bar_k + u_bar_{k+1}) / m (u_bar_N := u_bar_{N-1}); beyond the horizon the
+// plan rests (x_bar_N <- Phi_ts(x_bar_N, 0)). The gaps this leaves are closed by the QP's b_k.
+//
+// Safety: the controller keeps the commanded axis state (q_cmd, v_cmd): the sum of the increments
+// sent and the last increment / t_s, which the position controller follows (eq. 2). The increment
+// Delta = t_s v0 + t_s^2 u0 of eq. (4) from the estimate x0 is re-expressed as the acceleration it
+// commands from (q_cmd, v_cmd) and passed through SafetyFilter there, so whatever the QP returns and
+// whatever the estimate says, the command sequence never leaves Table II's limits (and always stays
+// able to stop). If the QP does not solve or its result is not finite, the controller follows the
+// previous plan (already shifted), braked to the limits by the filter, counts the event, and
+// recovers on the next good solve.
+//
+// Real time: all memory is sized in the constructor; Prepare() and Feedback() never allocate
+// (tests/online/rti_controller_test.cc proves it).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/parameters.h"
+#include "online/controller_model.h"
+#include "online/qp/riccati_ipm_solver.h"
+#include "online/safety_filter.h"
+
+namespace cms {
+
+struct RtiOptions {
+  qp::SolverOptions qp;
+  // Accept a QP that stopped at its iteration limit if its residuals are below these (an RTI
+  // step needs a good direction, not a converged one); otherwise it is a failure.
+  double accept_max_iterations_residual = 1e-4;
+  // Track the state reference given with SetStateReference (e.g. an offline solution) instead of
+  // x_neutral (the washout of Sec. III-C).
+  bool track_state_reference = false;
+
+  RtiOptions();
+  bool IsValid(std::string* why) const;
+};
+
+enum class RtiStatus {
+  kNotStarted,     // no feedback yet
+  kOk,             // QP solved; its plan is applied
+  kFallback,       // QP failed or not finite; previous plan followed, braked to the limits
+};
+const char* ToString(RtiStatus status);
+
+// Statistics of one step.
+struct RtiStepStats {
+  RtiStatus status = RtiStatus::kNotStarted;
+  qp::SolverStatus qp_status = qp::SolverStatus::kNotSolved;
+  int qp_iterations = 0;
+  double preparation_time_s = 0.0;
+  double feedback_time_s = 0.0;
+  double qp_objective = 0.0;
+  bool command_limited = false;  // the safety filter changed the QP's acceleration
+};
+
+struct RtiSummary {
+  long steps = 0;
+  long fallbacks = 0;         // steps that followed the previous plan
+  long limited_commands = 0;  // steps whose command the safety filter changed
+  long qp_iteration_total = 0;
+  std::string BriefReport() const;
+};
+
+// What Feedback() sends to the position controller.
+struct RtiCommand {
+  VecAxes increment;     // Delta, for the position controller
+  VecU acceleration;     // u0 with Delta = t_s v0 + t_s^2 u0 from the estimate's v0 (eq. 4): the
+                         // input of model (2) for the state estimator
+  VecU command_acceleration;  // (Delta - t_s v_cmd) / t_s^2: the acceleration of the command
+                              // sequence, within the limits
+};
+
+// Faults that tests inject into the next Feedback() to exercise the fallback path.
+enum class InjectedFault { kNone, kQpFailure, kNonFiniteSolution };
+
+template <typename Model>
+class RtiController {
+ public:
+  static constexpr int NX = Model::kStateSize;
+  using State = typename Model::State;
+  using Qp = qp::OcpQp<NX, kNu>;
+  using QpSolution = qp::OcpQpSolution<NX, kNu>;
+
+  // Sizes every buffer for params.horizon; throws std::invalid_argument on invalid options.
+  RtiController(const CmsParameters& params, const RtiOptions& options = RtiOptions());
+
+  // Working trajectory at rest in x0 (u = 0), the state reference x_neutral, and the commanded
+  // state x0's axis part. Allocation-free.
+  void Reset(const State& x0);
+  // Re-synchronises the commanded axis state (e.g. with the robot's reported command after a
+  // stop). Throws std::invalid_argument if it is not finite.
+  void SetCommandState(const VecX& x_command);
+  const VecX& command_state() const { return x_command_; }
+  // Working trajectory from a plan (N + 1 states, N inputs), e.g. an offline solution.
+  void SetWorkingTrajectory(const std::vector<State>& x, const std::vector<VecU>& u);
+  // The state reference x_hat_k at the N + 1 stage times (used with track_state_reference). The
+  // caller fills it before Prepare(); its size is N + 1.
+  std::vector<VecX>& mutable_state_reference() { return x_reference_; }
+
+  void Prepare();
+  // reference: y_hat at the N + 1 stage times t0 + k T (size N + 1).
+  RtiCommand Feedback(const State& x0_estimate, const std::vector<VecY>& reference);
+
+  void InjectFault(InjectedFault fault) { fault_ = fault; }
+
+  // Moves the working trajectory on by t_s (see the top of this file). Prepare() calls it after every
+  // Feedback(); call it directly only to skip a step. Allocation-free.
+  void ShiftWorkingTrajectory();
+
+  const RtiStepStats& last_step() const { return last_; }
+  const RtiSummary& summary() const { return summary_; }
+  const std::vector<State>& working_states() const { return x_bar_; }
+  const std::vector<VecU>& working_inputs() const { return u_bar_; }
+  const Qp& qp() const { return qp_; }
+  const qp::SolverSummary& qp_summary() const { return solver_.summary(); }
+  const Model& model() const { return model_; }
+  const CmsParameters& params() const { return params_; }
+  int horizon() const { return N_; }
+
+ private:
+
+  CmsParameters params_;
+  RtiOptions options_;
+  Model model_;
+  SafetyFilter safety_;
+  int N_;
+  int m_;
+  std::vector<State> x_bar_;
+  std::vector<VecU> u_bar_;
+  std::vector<VecX> x_reference_;
+  VecX x_command_;  // (q_cmd, v_cmd): what the position controller has been told
+  // Per stage: d(gradient)/d(reference) = -2/N [C_x; C_u]' W_y, applied in Feedback().
+  std::vector<Eigen::Matrix<double, NX, kNy>> gain_x_;
+  std::vector<Eigen::Matrix<double, kNu, kNy>> gain_u_;
+  std::vector<Eigen::Matrix<double, NX, 1>> q_base_;
+  std::vector<VecU> r_base_;
+  Qp qp_;
+  QpSolution solution_;
+  qp::RiccatiIpmSolver<NX, kNu> solver_;
+  LinearizedStage<NX> lin_;
+  bool prepared_ = false;
+  bool needs_shift_ = false;
+  InjectedFault fault_ = InjectedFault::kNone;
+  RtiStepStats last_;
+  RtiSummary summary_;
+};
+
+using SmRtiController = RtiController<PlainStageModel>;
+using AmRtiController = RtiController<AugmentedStageModel>;
+
+extern template class RtiController<PlainStageModel>;
+extern template class RtiController<AugmentedStageModel>;
+
+}  // namespace cms

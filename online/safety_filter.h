@@ -1,0 +1,43 @@
+// The last line of defence before a command reaches the robot: whatever the controller proposes, the
+// acceleration applied over the next sample t_s keeps every axis within Table II's acceleration,
+// velocity and position limits from the current state, and leaves it in a state from which it can
+// still stop before its position limits at full deceleration.
+//
+// Per axis, with the one-sample dynamics q+ = q + t_s v + t_s^2 u, v+ = v + t_s u (eq. 5):
+//   |u| <= u_max,   |v+| <= v_max,
+//   braking: stopping from v+ at deceleration u_max takes at most v+^2 / (2 u_max) (a bound for the
+//   discrete scheme, whose distance is t_s * sum of the later velocities), so we need
+//   q+ + v+^2 / (2 u_max) <= q_max for v+ >= 0, i.e. v+ <= w(q_max - q) with
+//   w(d) = u_max (-t_s + sqrt(t_s^2 + 2 d / u_max)), and the mirror image for the lower limit.
+// If the current state is already beyond recovery (a state estimate outside the limits, say), the
+// filter brakes as hard as the acceleration limit allows.
+#pragma once
+
+#include "core/parameters.h"
+#include "core/types.h"
+
+namespace cms {
+
+class SafetyFilter {
+ public:
+  explicit SafetyFilter(const CmsParameters& params)
+      : limits_(params.limits), sample_time_(params.sample_time) {}
+
+  // Writes the admissible acceleration closest to u_desired (per axis) into *u_safe; returns true
+  // if any axis was changed. A non-finite u_desired entry is treated as a request to hold velocity
+  // (u = 0) before filtering. Never allocates.
+  bool Filter(const VecX& x, const VecU& u_desired, VecU* u_safe) const;
+
+  // The admissible interval [lo, hi] of axis i from (q, v); lo > hi never happens: when the state
+  // is beyond recovery the interval collapses onto the strongest braking.
+  void AdmissibleInterval(int axis, double q, double v, double* lo, double* hi) const;
+
+  // True if (q, v) satisfies the limits and can still stop before the position limits.
+  bool IsRecoverable(const VecX& x, double tolerance = 1e-9) const;
+
+ private:
+  AxisLimits limits_;
+  double sample_time_;
+};
+
+}  // namespace cms

@@ -1,0 +1,250 @@
+// Closed-loop simulation: the online controller against the offline optimum on the ideal plant, AM
+// against SM on the vibrating plant, injected faults, limits in every run, and the cms_online CLI.
+#include "online/closed_loop.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "io/errors.h"
+#include "io/imu_import.h"
+#include "io/synthetic.h"
+#include "offline/offline_solver.h"
+#include "offline/offline_trajectory.h"
+#include "online/stage_cost.h"
+
+namespace cms {
+namespace {
+
+// The plant follows the commands exactly; the limits hold to rounding.
+constexpr double kLimitTolerance = 1e-9;
+
+Recording FirstSeconds(const Recording& r, double seconds) {
+  const int n = std::min<int>(r.time.size(), static_cast<int>(std::lround(seconds / r.sample_time)) + 1);
+  Recording out = r;
+  out.time = r.time.head(n);
+  out.specific_force = r.specific_force.topRows(n);
+  out.angular_velocity = r.angular_velocity.topRows(n);
+  return out;
+}
+
+double Rms(const Eigen::MatrixXd& y, const Eigen::MatrixXd& ref, int column, int shift) {
+  double sum = 0.0;
+  const int n = static_cast<int>(y.rows()) - shift;
+  for (int i = 0; i < n; ++i) sum += std::pow(y(i + shift, column) - ref(i, column), 2);
+  return std::sqrt(sum / n);
+}
+
+PlantOptions Noiseless(PlantKind kind) {
+  PlantOptions o;
+  o.kind = kind;
+  o.imu_force_noise = o.imu_rate_noise = o.position_noise = o.velocity_noise = 0.0;
+  return o;
+}
+
+TEST(ClosedLoop, IdealPlantIsWithinTwentyPercentOfTheOfflineOptimum) {
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 15.0);
+  const OfflineSolution offline = SolveOffline(p, reference, OfflineOptions());
+  ASSERT_TRUE(Converged(offline.summary.status)) << offline.summary.BriefReport();
+  ClosedLoopOptions options;
+  options.plant = Noiseless(PlantKind::kIdeal);  // plant = controller model
+  ClosedLoopSummary summary;
+  const Trajectory run = RunClosedLoop(p, reference, options, &summary);
+  EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+  EXPECT_EQ(summary.rti.fallbacks, 0);
+  // Both on the t_s grid: the run's rows, and the offline plan as the motion it makes at t_s.
+  const Trajectory offline_at_ts = SamplePlanAtSampleTime(p, ToTrajectory(offline), run.y_reference);
+  const double online_cost = MeanStageCost(p, run, p.x_neutral());
+  const double offline_cost = MeanStageCost(p, offline_at_ts, p.x_neutral());
+  RecordProperty("online_cost", std::to_string(online_cost));
+  RecordProperty("offline_cost", std::to_string(offline_cost));
+  EXPECT_LE(online_cost, 1.2 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
+  // The optimum is a lower bound, up to its terminal cost and the 1/K weighting of its stages.
+  EXPECT_GE(online_cost, 0.95 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
+}
+
+TEST(ClosedLoop, WarmStartTracksTheOfflinePlan) {
+  // Scripted maneuver: start on the offline solution and track its states instead of x_neutral. The
+  // washout weights of Table III (0.03-0.2, W = w^2 / N) barely constrain the axes, so a user who
+  // replays a plan raises the state weights; the offline plan is optimal for the paper's weights.
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 10.0);
+  const Trajectory offline = ToTrajectory(SolveOffline(p, reference, OfflineOptions()));
+  CmsParameters replay = p;
+  replay.w_q.head<7>().setConstant(3.0);
+  replay.w_v.head<7>().setConstant(1.0);
+  ClosedLoopOptions options;
+  options.plant = Noiseless(PlantKind::kIdeal);
+  options.warm_start = &offline;
+  options.track_warm_start_states = true;
+  ClosedLoopSummary summary;
+  const Trajectory tracked = RunClosedLoop(replay, reference, options, &summary);
+  EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+  options.track_warm_start_states = false;
+  const Trajectory washout = RunClosedLoop(replay, reference, options);
+  const Trajectory plan = SamplePlanAtSampleTime(p, offline, tracked.y_reference);
+  const auto deviation = [&](const Trajectory& t) {  // RMS over time of |q - q_plan|
+    double sum = 0.0;
+    for (int i = 0; i < plan.q.rows(); ++i) sum += (t.q.row(i) - plan.q.row(i)).squaredNorm();
+    return std::sqrt(sum / plan.q.rows());
+  };
+  RecordProperty("deviation_tracked", std::to_string(deviation(tracked)));
+  RecordProperty("deviation_washout", std::to_string(deviation(washout)));
+  // Following the plan: a few centimetres / centiradians, and far closer than washing out to x_neut.
+  constexpr double kPlanFollowingTolerance = 0.05;
+  EXPECT_LT(deviation(tracked), kPlanFollowingTolerance);
+  EXPECT_LT(deviation(tracked), 0.5 * deviation(washout));
+  // ... while reproducing the reference about as well as the plan (paper weights, same t_s grid).
+  EXPECT_LT(MeanStageCost(p, tracked, p.x_neutral()), 1.2 * MeanStageCost(p, plan, p.x_neutral()));
+  // A warm start of another stage length is rejected.
+  Trajectory wrong = offline;
+  wrong.stage_time *= 2;
+  options.warm_start = &wrong;
+  EXPECT_THROW(RunClosedLoop(p, reference, options), InputError);
+}
+
+TEST(ClosedLoop, SensorNoiseCostsLittle) {
+  // With the default sensor and IMU noise, the Kalman filter keeps the closed loop close to the
+  // noiseless one.
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 15.0);
+  ClosedLoopOptions options;
+  options.plant = Noiseless(PlantKind::kIdeal);
+  const double noiseless = MeanStageCost(p, RunClosedLoop(p, reference, options), p.x_neutral());
+  options.plant = PlantOptions();
+  ClosedLoopSummary summary;
+  const double noisy = MeanStageCost(p, RunClosedLoop(p, reference, options, &summary), p.x_neutral());
+  EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+  EXPECT_LT(noisy, 1.5 * noiseless) << "noisy " << noisy << " noiseless " << noiseless;
+}
+
+TEST(ClosedLoop, AugmentedModelBeatsPlainModelOnAnFyDoubletWithVibration) {
+  const CmsParameters p = DefaultParameters();
+  SyntheticSignalOptions signal;
+  signal.shape = SignalShape::kDoublet;
+  signal.channel = SignalChannel::kFy;
+  signal.amplitude = 4.0;
+  signal.duration = 1.0;
+  signal.tail = 3.0;
+  const Recording reference = MakeSyntheticSignal(signal);
+  std::array<double, 2> rms{};
+  for (int model = 0; model < 2; ++model) {
+    ClosedLoopOptions options;
+    options.model = model == 0 ? ControllerModel::kSm : ControllerModel::kAm;
+    options.plant = Noiseless(PlantKind::kVibration);
+    ClosedLoopSummary summary;
+    const Trajectory run = RunClosedLoop(p, reference, options, &summary);
+    EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+    // f_y measured, shifted back by the identified 72 ms (paper Sec. VII).
+    rms[model] = Rms(run.y_measured, run.y_reference, 1, 6);
+  }
+  RecordProperty("rms_sm", std::to_string(rms[0]));
+  RecordProperty("rms_am", std::to_string(rms[1]));
+  // The paper measured a factor 2.2 on the real robot; require a clear improvement.
+  EXPECT_LT(rms[1], rms[0] / 1.3) << "SM " << rms[0] << " AM " << rms[1];
+}
+
+TEST(ClosedLoop, InjectedFaultsTakeTheFallbackPathAndKeepTheLimits) {
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 6.0);
+  ClosedLoopOptions options;
+  options.faults = {{100, InjectedFault::kQpFailure},
+                    {101, InjectedFault::kQpFailure},
+                    {102, InjectedFault::kQpFailure},
+                    {300, InjectedFault::kNonFiniteSolution}};
+  ClosedLoopSummary with_faults, clean;
+  const Trajectory run = RunClosedLoop(p, reference, options, &with_faults);
+  options.faults.clear();
+  const Trajectory clean_run = RunClosedLoop(p, reference, options, &clean);
+  EXPECT_EQ(with_faults.rti.fallbacks, 4);
+  EXPECT_EQ(clean.rti.fallbacks, 0);
+  EXPECT_LE(with_faults.max_limit_violation, kLimitTolerance);
+  EXPECT_TRUE(run.q.allFinite() && run.u.allFinite());
+  EXPECT_EQ(run.status, "completed_with_fallbacks");
+  // Recovered: a few missed solves barely change the tracking.
+  const double cost_faults = MeanStageCost(p, run, p.x_neutral());
+  const double cost_clean = MeanStageCost(p, clean_run, p.x_neutral());
+  EXPECT_LT(cost_faults, 1.05 * cost_clean);
+}
+
+TEST(ClosedLoop, RowsSatisfyTheOneStepDynamics) {
+  // SPEC 9: consecutive rows of a closed-loop run satisfy q+ = q + t_s v + t_s^2 u, v+ = v + t_s u.
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 3.0);
+  ClosedLoopOptions options;
+  const Trajectory run = RunClosedLoop(p, reference, options);
+  const double ts = p.sample_time;
+  for (int i = 0; i + 1 < run.q.rows(); ++i) {
+    const Eigen::RowVectorXd q_next = run.q.row(i) + ts * run.v.row(i) + ts * ts * run.u.row(i);
+    const Eigen::RowVectorXd v_next = run.v.row(i) + ts * run.u.row(i);
+    ASSERT_LT((q_next - run.q.row(i + 1)).norm(), 1e-12) << "row " << i;
+    ASSERT_LT((v_next - run.v.row(i + 1)).norm(), 1e-10) << "row " << i;
+  }
+  EXPECT_EQ(run.timing_preparation.size(), run.time.size());
+  EXPECT_EQ(run.y_measured.rows(), run.time.size());
+}
+
+TEST(ClosedLoop, RejectsAReferenceAtAnotherSampleTime) {
+  const CmsParameters p = DefaultParameters();
+  Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 1.0);
+  reference.sample_time = 0.01;
+  EXPECT_THROW(RunClosedLoop(p, reference, ClosedLoopOptions()), InputError);
+}
+
+struct CliResult {
+  int exit_code;
+  std::string output;
+};
+
+CliResult RunCli(const std::string& args) {
+  const std::string command = std::string(CMS_ONLINE_BIN) + " --progress=false " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string output;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  return {WEXITSTATUS(status), output};
+}
+
+TEST(CmsOnlineCli, RunsAndWritesATrajectoryWithMeasurementsAndTiming) {
+  const std::string signal = ::testing::TempDir() + std::to_string(::getpid()) + "_cms_online_cli_signal.h5";
+  const std::string out = ::testing::TempDir() + std::to_string(::getpid()) + "_cms_online_cli_run.h5";
+  SyntheticSignalOptions s;
+  s.channel = SignalChannel::kFx;
+  s.lead_in = 0.5;
+  s.tail = 1.0;
+  WriteRecording(MakeSyntheticSignal(s), signal);
+  const CliResult r = RunCli("--reference=" + signal + " --out=" + out + " --model=am --plant=vibration");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("| f_x |"), std::string::npos) << r.output;
+  const Trajectory run = ReadTrajectory(out);
+  EXPECT_EQ(run.model, "AM");
+  EXPECT_EQ(run.y_measured.rows(), run.time.size());
+  EXPECT_EQ(run.timing_feedback.size(), run.time.size());
+  std::remove(signal.c_str());
+  std::remove(out.c_str());
+}
+
+TEST(CmsOnlineCli, BadInputExitsTwo) {
+  const std::string out = ::testing::TempDir() + std::to_string(::getpid()) + "_cms_online_cli_bad.h5";
+  CliResult r = RunCli("--reference=/nonexistent.h5 --out=" + out);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("/nonexistent.h5"), std::string::npos) << r.output;
+  r = RunCli("--model=xm --out=" + out);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("xm"), std::string::npos) << r.output;
+  r = RunCli("--plant=wobbly --out=" + out);
+  EXPECT_EQ(r.exit_code, 2);
+  r = RunCli("");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace cms

@@ -1,0 +1,9 @@
+# Tests of the RTI controller, its safety filter and the closed loop (the lead's part of online/).
+# cms_test_alloc (the allocation guard) is defined in tests/qp/CMakeLists.txt.
+cms_add_test(online_rti_tests
+  safety_filter_test.cc
+  rti_controller_test.cc
+  closed_loop_test.cc
+  LIBS cms_online cms_offline_lib cms_test_alloc)
+target_compile_definitions(online_rti_tests PRIVATE CMS_ONLINE_BIN="$<TARGET_FILE:cms_online_bin>")
+add_dependencies(online_rti_tests cms_online_bin)
