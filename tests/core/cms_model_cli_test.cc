@@ -9,25 +9,14 @@
 #include <vector>
 
 #include "core/kinematics.h"
+#include "tests/common/run_command.h"
 
 namespace cms {
 namespace {
 
-struct RunResult {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using RunResult = testing::CommandResult;
 
-RunResult RunModel(const std::string& args) {
-  const std::string command = std::string(CMS_MODEL_BIN) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), output};
-}
+RunResult RunModel(const std::string& args) { return testing::RunProgram(CMS_MODEL_BIN, args); }
 
 std::vector<std::vector<double>> Numbers(const std::string& text) {
   std::vector<std::vector<double>> rows;

@@ -9,6 +9,7 @@
 
 #include "io/h5_util.h"
 #include "io/recording.h"
+#include "tests/common/run_command.h"
 #include "tests/io/test_files.h"
 
 #ifndef CMS_SIGNAL_BIN
@@ -23,22 +24,10 @@ using testing_io::FileExists;
 using testing_io::ScratchPath;
 using testing_io::WriteText;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using RunResult = cms::testing::CommandResult;
 
 RunResult RunCmsSignal(const std::string& arguments) {
-  const std::string command = std::string("'") + CMS_SIGNAL_BIN + "' " + arguments + " 2>&1";
-  RunResult result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t read;
-  while ((read = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, read);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return cms::testing::RunProgram(CMS_SIGNAL_BIN, arguments);
 }
 
 // Expects exit code 2 and every `part` in the message, and that `out` (if given) was not written.

@@ -16,6 +16,7 @@
 #include "offline/offline_solver.h"
 #include "offline/offline_trajectory.h"
 #include "online/stage_cost.h"
+#include "tests/common/run_command.h"
 
 namespace cms {
 namespace {
@@ -196,20 +197,10 @@ TEST(ClosedLoop, RejectsAReferenceAtAnotherSampleTime) {
   EXPECT_THROW(RunClosedLoop(p, reference, ClosedLoopOptions()), InputError);
 }
 
-struct CliResult {
-  int exit_code;
-  std::string output;
-};
+using CliResult = testing::CommandResult;
 
 CliResult RunCli(const std::string& args) {
-  const std::string command = std::string(CMS_ONLINE_BIN) + " --progress=false " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), output};
+  return testing::RunProgram(CMS_ONLINE_BIN, "--progress=false " + args);
 }
 
 TEST(CmsOnlineCli, RunsAndWritesATrajectoryWithMeasurementsAndTiming) {

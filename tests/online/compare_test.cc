@@ -13,6 +13,7 @@
 #include "core/parameters.h"
 #include "io/errors.h"
 #include "io/h5_util.h"
+#include "tests/common/run_command.h"
 #include "io/trajectory.h"
 #include "online/stage_cost.h"
 
@@ -106,23 +107,10 @@ TEST(MeanStageCost, AveragesOverRowsAndWindow) {
   EXPECT_NEAR(MeanStageCost(p, fine, p.x_neutral()), MeanStageCost(p, coarse, p.x_neutral()), kExact);
 }
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;
-};
+using RunResult = cms::testing::CommandResult;
 
 RunResult RunCompare(const std::string& arguments, bool with_stderr = true) {
-  const std::string command =
-      std::string("'") + CMS_COMPARE_BIN + "' " + arguments + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  RunResult result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t read;
-  while ((read = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, read);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return cms::testing::RunProgram(CMS_COMPARE_BIN, arguments, with_stderr);
 }
 
 // Per-process names: ctest runs the test cases of this file in parallel processes.
