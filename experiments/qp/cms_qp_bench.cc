@@ -6,6 +6,8 @@
 // Usage: cms_qp_bench [--repetitions=2000] [--long_repetitions=100] [--warm] [--dump=FILE.h5]
 //   --warm   also times the next RTI step's problem warm-started from the shifted solution
 //   --dump   writes the standard problems (and their solutions) in the docs/qp.md layout
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -39,7 +41,14 @@ struct Args {
 
 struct Timing {
   double median_ms = 0.0, p99_ms = 0.0, min_ms = 0.0;
+  double cpu_median_ms = 0.0;  // Thread CPU time: less sensitive to other processes on the machine.
 };
+
+double ThreadCpuMs() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * t.tv_sec + 1e-6 * t.tv_nsec;
+}
 
 Timing Percentiles(std::vector<double> ms) {
   std::sort(ms.begin(), ms.end());
@@ -53,13 +62,18 @@ Timing Percentiles(std::vector<double> ms) {
 template <typename F>
 Timing Time(int repetitions, F&& solve) {
   for (int i = 0; i < std::max(5, repetitions / 20); ++i) solve();  // Warm-up: caches, clocks.
-  std::vector<double> ms(repetitions);
+  std::vector<double> ms(repetitions), cpu(repetitions);
   for (int i = 0; i < repetitions; ++i) {
+    const double cpu_start = ThreadCpuMs();
     const auto start = std::chrono::steady_clock::now();
     solve();
     ms[i] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    cpu[i] = ThreadCpuMs() - cpu_start;
   }
-  return Percentiles(std::move(ms));
+  Timing t = Percentiles(std::move(ms));
+  std::nth_element(cpu.begin(), cpu.begin() + cpu.size() / 2, cpu.end());
+  t.cpu_median_ms = cpu[cpu.size() / 2];
+  return t;
 }
 
 template <int NX, int NU>
@@ -75,6 +89,12 @@ int ActiveBounds(const OcpQp<NX, NU>& qp, const OcpQpSolution<NX, NU>& s, double
   return n;
 }
 
+#ifdef CMS_QP_HAVE_HDF5
+// The standard problems and their solutions, for --dump.
+std::vector<std::pair<std::string, cms::qp::OcpQpData>> g_dump_qps;
+std::vector<cms::qp::OcpQpSolutionData> g_dump_solutions;
+#endif
+
 template <int NX>
 void Run(int N, int repetitions, const Args& args) {
   constexpr int NU = 8;
@@ -87,9 +107,10 @@ void Run(int N, int repetitions, const Args& args) {
   const Timing t = Time(repetitions, [&] { status = solver.Solve(qp, &solution); });
   std::printf("N=%d nx=%d nu=%d median_ms=%.3f p99_ms=%.3f iterations=%d\n", N, NX, NU, t.median_ms,
               t.p99_ms, solver.summary().iterations);
-  std::printf("#   status=%s objective=%.9g active_bounds=%d of %d min_ms=%.3f structured_stages=%d\n",
+  std::printf("#   status=%s objective=%.9g active_bounds=%d of %d min_ms=%.3f cpu_median_ms=%.3f "
+              "structured_stages=%d\n",
               cms::qp::ToString(status), solver.summary().objective, ActiveBounds(qp, solution),
-              solver.summary().num_bounds, t.min_ms, solver.summary().num_structured_stages);
+              solver.summary().num_bounds, t.min_ms, t.cpu_median_ms, solver.summary().num_structured_stages);
   if (args.warm) {
     // The next RTI step: reference one stage later, x_0 where the plan put x_1, warm start from the
     // shifted solution (primal and primal-dual).
@@ -115,8 +136,8 @@ void Run(int N, int repetitions, const Args& args) {
   }
 #ifdef CMS_QP_HAVE_HDF5
   if (!args.dump.empty()) {
-    const std::string group = "N" + std::to_string(N) + "_nx" + std::to_string(NX);
-    cms::qp::AppendOcpQpToHdf5(args.dump, group, qp, &solution);
+    g_dump_qps.emplace_back("N" + std::to_string(N) + "_nx" + std::to_string(NX), cms::qp::ToData(qp));
+    g_dump_solutions.push_back(cms::qp::ToData(solution, cms::qp::ToString(status)));
   }
 #endif
 }
@@ -159,5 +180,19 @@ int main(int argc, char** argv) {
   Run<22>(60, args.repetitions, args);
   Run<16>(1000, args.long_repetitions, args);
   Run<22>(1000, args.long_repetitions, args);
+#ifdef CMS_QP_HAVE_HDF5
+  if (!args.dump.empty()) {
+    std::vector<const cms::qp::OcpQpSolutionData*> solutions;
+    for (const auto& s : g_dump_solutions) solutions.push_back(&s);
+    try {
+      cms::qp::SaveOcpQps(args.dump, g_dump_qps, solutions);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "cms_qp_bench: %s\n", e.what());
+      return 1;
+    }
+    std::printf("# wrote %zu problems to %s (groups N60_nx16, N60_nx22, N1000_nx16, N1000_nx22)\n",
+                g_dump_qps.size(), args.dump.c_str());
+  }
+#endif
   return 0;
 }

@@ -17,7 +17,8 @@
 // Newton system (one iteration; D = lam_l / t_l + lam_u / t_u on the bounded components):
 //   min 1/2 dz' (H + D) dz + g' dz   s.t.  dx_{k+1} = A_k dx_k + B_k du_k + e_k,
 // g = r_stat + (rc_l + lam_l res_l) / t_l - (rc_u + lam_u res_u) / t_u, e_k = dynamics residual,
-// solved by  Rbar_k = R_k + D_u + B'PB = L L',  Ls = L^{-1} (S_k + B'PA),  P_k = Q_k + D_x + A'PA - Ls'Ls.
+// solved by  Rbar_k = R_k + D_u + B'PB = L L',  Ls = L^{-1} (S_k + B'PA),  P_k = Q_k + D_x + A'PA - Ls'Ls,
+// with L^{-1} formed explicitly (nu = 8: small matrix products instead of triangular solves).
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -150,6 +151,39 @@ struct BoundBlock {
   }
 };
 
+// Lower Cholesky factor L of the symmetric positive definite a (lower triangle read) and its inverse
+// L^{-1}; false if a pivot is not positive. Fixed-size loops that the compiler unrolls: Eigen's LLT and
+// triangular solves dispatch to run-time-sized blocked code, which dominates at n = 8.
+template <int n>
+bool CholeskyInverse(const Eigen::Matrix<double, n, n>& a, Eigen::Matrix<double, n, n>* l_inv) {
+  Eigen::Matrix<double, n, n> l;
+  double inv_diag[n];
+  for (int j = 0; j < n; ++j) {
+    double d = a(j, j);
+    for (int k = 0; k < j; ++k) d -= l(j, k) * l(j, k);
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    const double ljj = std::sqrt(d);
+    inv_diag[j] = 1.0 / ljj;
+    l(j, j) = ljj;
+    for (int i = j + 1; i < n; ++i) {
+      double v = a(i, j);
+      for (int k = 0; k < j; ++k) v -= l(i, k) * l(j, k);
+      l(i, j) = v * inv_diag[j];
+    }
+  }
+  // Forward substitution L X = I, column by column.
+  l_inv->setZero();
+  for (int j = 0; j < n; ++j) {
+    (*l_inv)(j, j) = inv_diag[j];
+    for (int i = j + 1; i < n; ++i) {
+      double v = 0.0;
+      for (int k = j; k < i; ++k) v -= l(i, k) * (*l_inv)(k, j);
+      (*l_inv)(i, j) = v * inv_diag[i];
+    }
+  }
+  return true;
+}
+
 // The axis form of a stage's dynamics (see the file comment); on = false means dense.
 struct AxisDynamics {
   bool on = false;
@@ -188,11 +222,14 @@ class RiccatiIpmSolver {
     dx_.resize(N_ + 1);
     du_.resize(N_);
     dpi_.resize(N_);
-    P_.resize(N_ + 1);
+    P_.assign(N_ + 1, PaddedMatrix::Zero());
     p_.resize(N_ + 1);
-    Ls_.resize(N_);
+    LsT_.assign(N_, PaddedGain::Zero());
+    ST_.assign(N_, PaddedGain::Zero());
+    AwT_.assign(N_, Eigen::Matrix<double, NXP, NWS>::Zero());
+    BwT_.assign(N_, Eigen::Matrix<double, NU, NWS>::Zero());
     w_.resize(N_);
-    llt_.resize(N_);
+    Linv_.resize(N_);
     axis_.resize(N_);
   }
 
@@ -236,6 +273,11 @@ class RiccatiIpmSolver {
   static constexpr int NA = NU;           // Axes in the structured form.
   static constexpr int NW = NX - 2 * NU;  // Dense rows below the axis rows (vibration states).
   static constexpr bool kStructurable = NX >= 2 * NU;
+  static constexpr int NWS = NW > 0 ? NW : 1;  // Storage size of the dense-row blocks.
+  // Padded state size for the Riccati matrices: a multiple of 8 doubles (one AVX-512 register).
+  static constexpr int NXP = (NX % 8 == 0 || NX < 8) ? NX : (NX + 7) / 8 * 8;
+  using PaddedMatrix = Eigen::Matrix<double, NXP, NXP>;
+  using PaddedGain = Eigen::Matrix<double, NXP, NU>;
   using XBlock = internal::BoundBlock<NX>;
   using UBlock = internal::BoundBlock<NU>;
   using StateArray = Eigen::Array<double, NX, 1>;
@@ -283,7 +325,7 @@ class RiccatiIpmSolver {
       for (auto& b : xb_) b.Barrier();
       for (auto& b : ub_) b.Barrier();
       if (!Factorize(qp)) {
-        status = SolverStatus::kNotConvex;
+        status = SolverStatus::kFactorizationFailed;
         break;
       }
       // Predictor (affine scaling) step.
@@ -383,6 +425,13 @@ class RiccatiIpmSolver {
         if (options_.exploit_structure) axis_[k] = Detect(qp.A[k], qp.B[k]);
       }
       count += axis_[k].on ? 1 : 0;
+      ST_[k].template topRows<NX>() = qp.S[k].transpose();
+      if constexpr (NW > 0) {
+        if (axis_[k].on) {
+          AwT_[k].template topRows<NX>() = qp.A[k].template bottomRows<NW>().transpose();
+          BwT_[k] = qp.B[k].template bottomRows<NW>().transpose();
+        }
+      }
     }
     summary_.num_structured_stages = count;
   }
@@ -419,7 +468,7 @@ class RiccatiIpmSolver {
         x = warm.x[k];
       }
       if (k == 0) x = (fixed0_ > 0.0).select(qp.x_lower[0].array(), x.array()).matrix();
-      if (mode != WarmStart::kPrimalDual) xb_[k].ProjectInside(margin, &x);
+      xb_[k].ProjectInside(margin, &x);
       xb_[k].InitSlacks(x, min_slack);
       if (mode == WarmStart::kPrimalDual)
         xb_[k].InitMultipliers(warm.lam_x_lower[k], warm.lam_x_upper[k], options_.warm_start_min_multiplier);
@@ -428,7 +477,7 @@ class RiccatiIpmSolver {
       if (k == N_) break;
       InputVector& u = u_[k];
       u = mode == WarmStart::kCold ? InputVector::Zero() : warm.u[k];
-      if (mode != WarmStart::kPrimalDual) ub_[k].ProjectInside(margin, &u);
+      ub_[k].ProjectInside(margin, &u);
       ub_[k].InitSlacks(u, min_slack);
       if (mode == WarmStart::kPrimalDual)
         ub_[k].InitMultipliers(warm.lam_u_lower[k], warm.lam_u_upper[k], options_.warm_start_min_multiplier);
@@ -447,11 +496,11 @@ class RiccatiIpmSolver {
         StateVector y;
         y.template head<NA>() = x.template head<NA>() + s.a * x.template segment<NA>(NA);
         y.template segment<NA>(NA) = x.template segment<NA>(NA);
-        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.A[k].template bottomRows<NW>() * x;
+        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.A[k].template bottomRows<NW>().lazyProduct(x);
         return y;
       }
     }
-    return qp.A[k] * x;
+    return qp.A[k].lazyProduct(x);
   }
   StateVector MulB(const Qp& qp, int k, const InputVector& u) const {
     if constexpr (kStructurable) {
@@ -460,11 +509,11 @@ class RiccatiIpmSolver {
         StateVector y;
         y.template head<NA>() = s.c * u;
         y.template segment<NA>(NA) = s.d * u;
-        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.B[k].template bottomRows<NW>() * u;
+        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.B[k].template bottomRows<NW>().lazyProduct(u);
         return y;
       }
     }
-    return qp.B[k] * u;
+    return qp.B[k].lazyProduct(u);
   }
   StateVector MulAT(const Qp& qp, int k, const StateVector& v) const {
     if constexpr (kStructurable) {
@@ -472,7 +521,7 @@ class RiccatiIpmSolver {
       if (s.on) {
         StateVector y;
         if constexpr (NW > 0)
-          y.noalias() = qp.A[k].template bottomRows<NW>().transpose() * v.template tail<NW>();
+          y.noalias() = qp.A[k].template bottomRows<NW>().transpose().lazyProduct(v.template tail<NW>());
         else
           y.setZero();
         y.template head<NA>() += v.template head<NA>();
@@ -480,7 +529,7 @@ class RiccatiIpmSolver {
         return y;
       }
     }
-    return qp.A[k].transpose() * v;
+    return qp.A[k].transpose().lazyProduct(v);
   }
   InputVector MulBT(const Qp& qp, int k, const StateVector& v) const {
     if constexpr (kStructurable) {
@@ -488,11 +537,11 @@ class RiccatiIpmSolver {
       if (s.on) {
         InputVector y = s.c * v.template head<NA>() + s.d * v.template segment<NA>(NA);
         if constexpr (NW > 0)
-          y.noalias() += qp.B[k].template bottomRows<NW>().transpose() * v.template tail<NW>();
+          y.noalias() += qp.B[k].template bottomRows<NW>().transpose().lazyProduct(v.template tail<NW>());
         return y;
       }
     }
-    return qp.B[k].transpose() * v;
+    return qp.B[k].transpose().lazyProduct(v);
   }
 
   // ---- Residuals, certificate ----------------------------------------------------------------------
@@ -501,10 +550,10 @@ class RiccatiIpmSolver {
     double stat = 0.0, eq = 0.0, ineq = 0.0, comp = 0.0;
     for (int k = 0; k <= N_; ++k) {
       StateVector& rx = rx_[k];
-      rx.noalias() = qp.Q[k] * x_[k];
+      rx.noalias() = qp.Q[k].lazyProduct(x_[k]);
       rx += qp.q[k];
       if (k < N_) {
-        rx.noalias() += qp.S[k].transpose() * u_[k];
+        rx.noalias() += qp.S[k].transpose().lazyProduct(u_[k]);
         rx += MulAT(qp, k, pi_[k]);
       }
       if (k > 0) rx -= pi_[k - 1];
@@ -516,8 +565,8 @@ class RiccatiIpmSolver {
       comp += xb_[k].Complementarity();
       if (k == N_) break;
       InputVector& ru = ru_[k];
-      ru.noalias() = qp.S[k] * x_[k];
-      ru.noalias() += qp.R[k] * u_[k];
+      ru.noalias() = qp.S[k].lazyProduct(x_[k]);
+      ru.noalias() += qp.R[k].lazyProduct(u_[k]);
       ru += qp.r[k] + MulBT(qp, k, pi_[k]);
       ru.array() += ub_[k].lam_u - ub_[k].lam_l;
       stat = std::max(stat, ru.template lpNorm<Eigen::Infinity>());
@@ -584,11 +633,14 @@ class RiccatiIpmSolver {
   // ---- Riccati factorisation and solve ----------------------------------------------------------
 
   // Factorises the Newton matrix for the current barrier diagonals. False if not positive definite.
+  // Works in the padded size NXP (a multiple of the SIMD width) with zero padding, and keeps the
+  // left operands of the products column-major with NXP rows (A_w', S', Ls'), so that Eigen's
+  // fixed-size kernels vectorise fully (22 rows would get 2-wide packets).
   bool Factorize(const Qp& qp) {
-    P_[N_] = qp.Q[N_];
-    P_[N_].diagonal() += xb_[N_].diag.matrix();
+    P_[N_].template topLeftCorner<NX, NX>() = qp.Q[N_];
+    P_[N_].diagonal().template head<NX>() += xb_[N_].diag.matrix();
     for (int k = N_ - 1; k >= 0; --k) {
-      const StateMatrix& P = P_[k + 1];
+      const PaddedMatrix& P = P_[k + 1];
       const StateMatrix& A = qp.A[k];
       const InputGain& B = qp.B[k];
       bool done = false;
@@ -597,62 +649,67 @@ class RiccatiIpmSolver {
         if (s.on) {
           // M = P A: columns of P combined by the identity blocks, plus the dense rows A_w.
           if constexpr (NW > 0)
-            M_.noalias() = P.template rightCols<NW>() * A.template bottomRows<NW>();
+            M_.template leftCols<NX>().noalias() = P.template middleCols<NW>(2 * NA).lazyProduct(A.template bottomRows<NW>());
           else
-            M_.setZero();
+            M_.template leftCols<NX>().setZero();
           M_.template leftCols<NA>() += P.template leftCols<NA>();
           M_.template middleCols<NA>(NA) += s.a * P.template leftCols<NA>() + P.template middleCols<NA>(NA);
           // G = A' M.
           if constexpr (NW > 0)
-            G_.noalias() = A.template bottomRows<NW>().transpose() * M_.template bottomRows<NW>();
+            G_.noalias() = AwT_[k].lazyProduct(M_.template middleRows<NW>(2 * NA));
           else
             G_.setZero();
           G_.template topRows<NA>() += M_.template topRows<NA>();
           G_.template middleRows<NA>(NA) += s.a * M_.template topRows<NA>() + M_.template middleRows<NA>(NA);
-          // B'M and B'PB.
-          BtM_ = s.c * M_.template topRows<NA>() + s.d * M_.template middleRows<NA>(NA);
+          // PB = P B, Rbar = B' P B, SbarT = S' + A' P B.
           PB_ = s.c * P.template leftCols<NA>() + s.d * P.template middleCols<NA>(NA);
-          if constexpr (NW > 0) {
-            BtM_.noalias() += B.template bottomRows<NW>().transpose() * M_.template bottomRows<NW>();
-            PB_.noalias() += P.template rightCols<NW>() * B.template bottomRows<NW>();
-          }
+          if constexpr (NW > 0) PB_.noalias() += P.template middleCols<NW>(2 * NA).lazyProduct(B.template bottomRows<NW>());
           Rbar_ = s.c * PB_.template topRows<NA>() + s.d * PB_.template middleRows<NA>(NA);
-          if constexpr (NW > 0)
-            Rbar_.noalias() += B.template bottomRows<NW>().transpose() * PB_.template bottomRows<NW>();
+          SbarT_ = ST_[k];
+          if constexpr (NW > 0) {
+            Rbar_.noalias() += BwT_[k].lazyProduct(PB_.template middleRows<NW>(2 * NA));
+            SbarT_.noalias() += AwT_[k].lazyProduct(PB_.template middleRows<NW>(2 * NA));
+          }
+          SbarT_.template topRows<NA>() += PB_.template topRows<NA>();
+          SbarT_.template middleRows<NA>(NA) += s.a * PB_.template topRows<NA>() + PB_.template middleRows<NA>(NA);
           done = true;
         }
       }
       if (!done) {
-        M_.noalias() = P * A;
-        G_.noalias() = A.transpose() * M_;
-        BtM_.noalias() = B.transpose() * M_;
-        PB_.noalias() = P * B;
-        Rbar_.noalias() = B.transpose() * PB_;
+        M_.template leftCols<NX>().noalias() = P.template leftCols<NX>().lazyProduct(A);
+        G_.template topLeftCorner<NX, NX>().noalias() = A.transpose().lazyProduct(M_.template topLeftCorner<NX, NX>());
+        if constexpr (NXP > NX) {
+          G_.template bottomRows<NXP - NX>().setZero();
+          G_.template rightCols<NXP - NX>().setZero();
+        }
+        PB_.noalias() = P.template leftCols<NX>().lazyProduct(B);
+        Rbar_.noalias() = B.transpose().lazyProduct(PB_.template topRows<NX>());
+        SbarT_ = ST_[k];
+        SbarT_.template topRows<NX>().noalias() += A.transpose().lazyProduct(PB_.template topRows<NX>());
       }
       Rbar_ += qp.R[k];
       Rbar_.diagonal() += ub_[k].diag.matrix();
-      llt_[k].compute(Rbar_);
-      if (llt_[k].info() != Eigen::Success) return false;
-      Ls_[k] = qp.S[k] + BtM_;
-      llt_[k].matrixL().solveInPlace(Ls_[k]);
+      if (!internal::CholeskyInverse<NU>(Rbar_, &Linv_[k])) return false;
+      LsT_[k].noalias() = SbarT_.lazyProduct(Linv_[k].transpose());
       if (k > 0 || !x0_all_fixed_) {
-        StateMatrix& Pk = P_[k];
-        Pk = qp.Q[k] + G_;
-        Pk.diagonal() += xb_[k].diag.matrix();
-        Pk.noalias() -= Ls_[k].transpose() * Ls_[k];
+        PaddedMatrix& Pk = P_[k];
+        Pk = G_;
+        Pk.template topLeftCorner<NX, NX>() += qp.Q[k];
+        Pk.diagonal().template head<NX>() += xb_[k].diag.matrix();
+        Pk.noalias() -= LsT_[k].lazyProduct(LsT_[k].transpose());
       }
     }
     if (!x0_all_fixed_) {
       // Reduced system of the free components of x_0: fixed rows and columns replaced by identity.
-      M_ = P_[0];
+      P0_ = P_[0].template topLeftCorner<NX, NX>();
       for (int i = 0; i < NX; ++i) {
         if (fixed0_(i) > 0.0) {
-          M_.row(i).setZero();
-          M_.col(i).setZero();
-          M_(i, i) = 1.0;
+          P0_.row(i).setZero();
+          P0_.col(i).setZero();
+          P0_(i, i) = 1.0;
         }
       }
-      llt0_.compute(M_);
+      llt0_.compute(P0_);
       if (llt0_.info() != Eigen::Success) return false;
     }
     return true;
@@ -668,13 +725,12 @@ class RiccatiIpmSolver {
     p_[N_] = gx_[N_];
     for (int k = N_ - 1; k >= 0; --k) {
       StateVector pe = p_[k + 1];
-      pe.noalias() += P_[k + 1] * e_[k];
-      InputVector w = gu_[k] + MulBT(qp, k, pe);
-      llt_[k].matrixL().solveInPlace(w);
-      w_[k] = w;
+      pe.noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(e_[k]);
+      const InputVector rbar = gu_[k] + MulBT(qp, k, pe);
+      w_[k].noalias() = Linv_[k].lazyProduct(rbar);
       if (k > 0 || !x0_all_fixed_) {
         p_[k] = gx_[k] + MulAT(qp, k, pe);
-        p_[k].noalias() -= Ls_[k].transpose() * w;
+        p_[k].noalias() -= LsT_[k].template topRows<NX>().lazyProduct(w_[k]);
       }
     }
     if (x0_all_fixed_) {
@@ -687,12 +743,11 @@ class RiccatiIpmSolver {
     }
     for (int k = 0; k < N_; ++k) {
       InputVector v = w_[k];
-      v.noalias() += Ls_[k] * dx_[k];
-      llt_[k].matrixU().solveInPlace(v);
-      du_[k] = -v;
+      v.noalias() += LsT_[k].template topRows<NX>().transpose().lazyProduct(dx_[k]);
+      du_[k].noalias() = -(Linv_[k].transpose().lazyProduct(v));
       dx_[k + 1] = MulA(qp, k, dx_[k]) + MulB(qp, k, du_[k]) + e_[k];
       dpi_[k] = p_[k + 1];
-      dpi_[k].noalias() += P_[k + 1] * dx_[k + 1];
+      dpi_[k].noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(dx_[k + 1]);
     }
     for (int k = 0; k <= N_; ++k) {
       xb_[k].RecoverSteps(dx_[k]);
@@ -749,17 +804,22 @@ class RiccatiIpmSolver {
   std::vector<InputVector> u_, ru_, gu_, du_;
   double res_stat_ = 0.0, res_eq_ = 0.0, res_ineq_ = 0.0, mu_ = 0.0;
 
-  // Riccati factorisation: P_k, p_k, chol(Rbar_k), Ls_k = L^{-1} Sbar_k, w_k = L^{-1} rbar_k.
-  std::vector<StateMatrix> P_;
+  // Riccati factorisation (padded to NXP, padding zero): P_k, p_k, L^{-1} of Rbar_k = L L',
+  // LsT_k = Sbar_k' L^{-T}, w_k = L^{-1} rbar_k.
+  std::vector<PaddedMatrix> P_;
   std::vector<StateVector> p_;
-  std::vector<CrossMatrix> Ls_;
+  std::vector<PaddedGain> LsT_;
   std::vector<InputVector> w_;
-  std::vector<Eigen::LLT<InputMatrix>> llt_;
+  std::vector<InputMatrix> Linv_;
+  StateMatrix P0_;
   Eigen::LLT<StateMatrix> llt0_;
+  // Per-solve transposed copies: S_k' and, on structured stages, A_w' and B_w' (the dense rows).
+  std::vector<PaddedGain> ST_;
+  std::vector<Eigen::Matrix<double, NXP, NWS>> AwT_;
+  std::vector<Eigen::Matrix<double, NU, NWS>> BwT_;
   // Scratch of one stage.
-  StateMatrix M_, G_;
-  CrossMatrix BtM_;
-  InputGain PB_;
+  PaddedMatrix M_ = PaddedMatrix::Zero(), G_ = PaddedMatrix::Zero();
+  PaddedGain PB_ = PaddedGain::Zero(), SbarT_ = PaddedGain::Zero();
   InputMatrix Rbar_;
 };
 

@@ -14,7 +14,7 @@ const char* ToString(SolverStatus status) {
     case SolverStatus::kNonFiniteData: return "non_finite_data";
     case SolverStatus::kNonFiniteIterate: return "non_finite_iterate";
     case SolverStatus::kPrimalInfeasible: return "primal_infeasible";
-    case SolverStatus::kNotConvex: return "not_convex";
+    case SolverStatus::kFactorizationFailed: return "factorization_failed";
   }
   return "unknown";
 }

@@ -17,7 +17,9 @@ enum class SolverStatus {
   kNonFiniteData,     // NaN/inf in the QP data (bounds may be +-inf, not NaN; lower != +inf).
   kNonFiniteIterate,  // An iterate or residual became NaN/inf (numerical breakdown).
   kPrimalInfeasible,  // A Farkas certificate was found (or some lower bound exceeds its upper).
-  kNotConvex,         // R + B'PB (or the reduced Hessian of a free x_0) was not positive definite.
+  // R + D + B'PB (or the reduced Hessian of a free x_0) was not numerically positive definite: the QP
+  // is not strictly convex in u, or rounding broke down (barrier terms far beyond the tolerances).
+  kFactorizationFailed,
 };
 
 // Stable lower-case names, e.g. "solved", "primal_infeasible"; used in logs and HDF5 attributes.
@@ -43,8 +45,10 @@ struct SolverOptions {
   // multipliers lam = initial_barrier / slack, so that the initial mu is about initial_barrier.
   double initial_barrier = 1.0;
   double initial_slack = 1.0;
-  // Warm start: slacks and multipliers are raised to at least these values so that the iterate is
-  // strictly interior (a warm start on the boundary stalls an interior-point method).
+  // Warm start: the guess is pushed this far into the bounds (where the box is wide enough) and its
+  // multipliers (kPrimalDual) raised to at least the second value, so that the iterate is strictly
+  // interior (a warm start on the boundary stalls an interior-point method). kPrimal takes multipliers
+  // initial_barrier / slack.
   double warm_start_min_slack = 1e-2;
   double warm_start_min_multiplier = 1e-2;
   WarmStart warm_start = WarmStart::kCold;

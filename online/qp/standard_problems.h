@@ -21,12 +21,15 @@ struct StandardProblemConfig {
   int horizon = 60;
   double sample_time = 0.012;  // ts.
   int steps_per_stage = 4;     // m; stage length T = m ts.
-  double lm_beta = 1.0;        // Levenberg-Marquardt term beta ||u - u_prev||^2.
+  // Levenberg-Marquardt term beta ||u - u_prev||^2. SPEC.md has beta = 1 for the controller; with the
+  // 1/N-scaled tracking cost that swamps it in a single QP, so the standard problems use 0.1 and twice
+  // the paper's amplitudes: about 100 active bounds at the solution, a harder case for the solver.
+  double lm_beta = 0.1;
   double tightening_alpha = 0.10;
   int tightening_stages = 8;
   unsigned seed = 20170601;
   // Scales the reference; 1 = the paper's test-signal amplitudes.
-  double reference_scale = 1.0;
+  double reference_scale = 2.0;
   // Start time of the horizon (s): the problem of the next RTI step has time_offset += T.
   double time_offset = 0.0;
 };

@@ -1,0 +1,18 @@
+# Tests of the structured QP solver (online/qp). Ipopt solves the reference problems.
+
+# Allocation guard for real-time tests (tests/common/allocation_counter.h); other areas link it too.
+if(NOT TARGET cms_test_alloc)
+  add_library(cms_test_alloc STATIC ${CMAKE_CURRENT_SOURCE_DIR}/../common/allocation_counter.cc)
+  target_link_libraries(cms_test_alloc PUBLIC cms_options)
+endif()
+
+add_library(cms_qp_ipopt_reference STATIC ipopt_reference.cc)
+target_link_libraries(cms_qp_ipopt_reference PUBLIC cms_options cms_qp PkgConfig::IPOPT)
+
+cms_add_test(cms_qp_solver_test riccati_ipm_solver_test.cc LIBS cms_qp cms_qp_ipopt_reference)
+cms_add_test(cms_qp_random_test random_qp_ipopt_test.cc LIBS cms_qp cms_qp_ipopt_reference)
+cms_add_test(cms_qp_allocation_test allocation_test.cc LIBS cms_qp cms_test_alloc)
+if(TARGET cms_qp_hdf5)
+  cms_add_test(cms_qp_hdf5_test qp_hdf5_test.cc LIBS cms_qp_hdf5)
+  add_dependencies(cms_qp_hdf5_test cms_qp_bench)  # BenchDumpWritesTheStandardProblems runs it.
+endif()
