@@ -178,6 +178,21 @@ int Run() {
             << "| | run | offline | run / offline |\n|---|---|---|---|\n"
             << "| mean stage cost | " << Format(cost_run) << " | " << Format(cost_offline) << " | "
             << Format(cost_run / cost_offline) << " |\n";
+  // At its stage times alone an offline plan looks better than the motion it makes (the reference moves
+  // inside a stage): compare also the plan sampled at the run's t_s against the run's reference.
+  const double dt_plan = offline.stage_time;
+  const int m = static_cast<int>(std::lround(dt_plan / dt_run));
+  if (m >= 1 && std::abs(m * dt_run - dt_plan) < 1e-9 && std::abs(run_begin - offline_begin) < 1e-9 &&
+      run.y_reference.rows() >= (offline.time.size() - 1) * m + 1) {
+    CmsParameters at_run = params;
+    at_run.sample_time = dt_run;
+    const Trajectory plan = SamplePlanAtSampleTime(at_run, offline, run.y_reference);
+    const double cost_plan =
+        MeanStageCost(params, plan, x_reference, OutputSource::kModel, t_begin, t_end);
+    std::cout << "| mean stage cost, offline plan sampled at the run's " << Format(dt_run) << " s | "
+              << Format(cost_run) << " | " << Format(cost_plan) << " | " << Format(cost_run / cost_plan)
+              << " |\n";
+  }
   return 0;
 }
 
