@@ -7,7 +7,8 @@ function(cms_add_test name)
   target_link_libraries(${name} PRIVATE cms_options GTest::gtest GTest::gtest_main ${ARG_LIBS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                       PROPERTIES ENVIRONMENT "CMS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CMS_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
+                       # One variable only: a ';' list is split on its way through gtest_discover_tests.
+                       PROPERTIES ENVIRONMENT "CMS_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
