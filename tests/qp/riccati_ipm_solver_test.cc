@@ -23,17 +23,7 @@ constexpr double kExactTolerance = 1e-8;
 // The acceptance bar for agreement with Ipopt (relative; see MaxRelativePrimalError).
 constexpr double kReferenceTolerance = 1e-6;
 
-SolverOptions TightOptions() {
-  SolverOptions o;
-  // Attainable on all test problems: the stationarity residual stalls at 1e-9..1e-7 from rounding when
-  // gradients are O(100) and mu < 1e-9 (barrier terms 1e9 amplify the rounding error of the step); mu <=
-  // 1e-9 is the compromise; see docs/qp.md "Known limitations".
-  o.tol_stationarity = 1e-7;
-  o.tol_equality = o.tol_inequality = 1e-10;
-  o.tol_complementarity = 1e-9;
-  o.max_iterations = 100;
-  return o;
-}
+using testing::TightOptions;
 
 template <int NX, int NU>
 OcpQpSolution<NX, NU> SolveOrFail(const OcpQp<NX, NU>& qp, const SolverOptions& options = TightOptions()) {

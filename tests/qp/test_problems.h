@@ -7,8 +7,22 @@
 #include <random>
 
 #include "online/qp/ocp_qp.h"
+#include "online/qp/solver_types.h"
 
 namespace cms::qp::testing {
+
+// The tight tolerances of the reference comparisons. Attainable on the enabled test problems: the
+// stationarity residual stalls at 1e-9..1e-7 from rounding when gradients are O(100) and mu < 1e-9
+// (barrier terms 1e9 amplify the rounding error of the step); mu <= 1e-9 is the compromise; see
+// docs/qp.md "Known limitations".
+inline SolverOptions TightOptions() {
+  SolverOptions o;
+  o.tol_stationarity = 1e-7;
+  o.tol_equality = o.tol_inequality = 1e-10;
+  o.tol_complementarity = 1e-9;
+  o.max_iterations = 100;
+  return o;
+}
 
 struct RandomQpConfig {
   int horizon = 20;
