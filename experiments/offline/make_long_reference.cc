@@ -1,18 +1,25 @@
 // Builds a long reference for experiments/bench_offline.sh: the bundled 60 s real recording
-// (data/comma2k19_city_60s_imu.csv, imported per SPEC 8) repeated end to end until --duration
-// seconds (332 s is the length of the paper's car drive).
-//   make_long_reference --duration=332 --out=ref332.h5
+// (data/comma2k19_city_60s_imu.csv, imported per SPEC 8) repeated until --duration seconds (332 s is
+// the length of the paper's car drive). The copies are joined by a --crossfade (default 1 s) so the
+// reference has no step at the seams; --crossfade=0 gives the butt joints of the first benchmark
+// (experiments/offline/long_reference.h, docs/offline.md).
+//   make_long_reference --duration=332 --out=ref332.h5 [--crossfade=1]
 #include <gflags/gflags.h>
 
-#include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
+#include "experiments/offline/long_reference.h"
 #include "io/errors.h"
 #include "io/imu_import.h"
 #include "io/recording.h"
 
 DEFINE_double(duration, 332.0, "length of the output [s]");
 DEFINE_double(sample_time, 0.012, "ts [s]");
+DEFINE_double(crossfade, 1.0,
+              "join the copies over this many seconds: the tail of one copy fades into the head of "
+              "the next (raised cosine), so the reference stays continuous; 0: butt joints (a "
+              "3.86 m/s^2 step in f_x at every seam)");
 DEFINE_string(out, "", "output recording (.h5 or .csv)");
 
 int main(int argc, char** argv) {
@@ -23,26 +30,16 @@ int main(int argc, char** argv) {
   }
   try {
     const cms::Recording one = cms::LoadBundledRecording(FLAGS_sample_time);
-    const Eigen::Index n = std::lround(FLAGS_duration / FLAGS_sample_time) + 1;
-    cms::Recording r;
-    r.sample_time = FLAGS_sample_time;
-    r.time.resize(n);
-    r.specific_force.resize(n, 3);
-    r.angular_velocity.resize(n, 3);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Index j = i % one.size();  // the copies join without filtering
-      r.time[i] = i * FLAGS_sample_time;
-      r.specific_force.row(i) = one.specific_force.row(j);
-      r.angular_velocity.row(i) = one.angular_velocity.row(j);
-    }
+    cms::Recording r = cms::RepeatRecording(one, FLAGS_duration, FLAGS_crossfade);
     r.string_attributes["source"] = "data/comma2k19_city_60s_imu.csv repeated";
-    r.numeric_attributes["duration"] = FLAGS_duration;
     cms::WriteRecording(r, FLAGS_out);
-    std::printf("wrote %s: %ld samples, %.3f s (%ld copies of %ld samples)\n", FLAGS_out.c_str(),
-                static_cast<long>(n), (n - 1) * FLAGS_sample_time,
-                static_cast<long>((n + one.size() - 1) / one.size()),
-                static_cast<long>(one.size()));
+    std::printf("wrote %s: %ld samples, %.3f s (copies of %ld samples, crossfade %.3f s)\n",
+                FLAGS_out.c_str(), static_cast<long>(r.size()), (r.size() - 1) * FLAGS_sample_time,
+                static_cast<long>(one.size()), r.numeric_attributes["crossfade"]);
   } catch (const cms::InputError& e) {
+    std::fprintf(stderr, "make_long_reference: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "make_long_reference: %s\n", e.what());
     return 2;
   }
