@@ -471,6 +471,11 @@ OfflineSolution SolveOffline(const CmsParameters& params, const Recording& recor
   // MUMPS by default reserves 1000 % of its estimated workspace each factorization; the system time
   // of that allocation was a third of the solve (60 s recording). Ipopt raises it again on need.
   ipopt->SetIntegerValue("mumps_mem_percent", 10);
+  // Ipopt refines every solve at least once by default. MUMPS's first solve already meets Ipopt's
+  // residual test here (ratio ~1e-15 against residual_ratio_max 1e-10), and Ipopt still refines
+  // whenever it does not: no refinement on demand only saves a back-solve per right-hand side
+  // (3-4 an iteration; 12 % of the 332 s SM solve, same iterates; docs/offline.md).
+  ipopt->SetIntegerValue("min_refinement_steps", 0);
   ipopt->SetNumericValue("tol", options.tol);
   ipopt->SetIntegerValue("max_iter", options.max_iter);
   // The cost carries 1/K (eq. 11), so its gradient entries are O(1/K): scaling by K makes them O(1)

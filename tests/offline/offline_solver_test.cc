@@ -360,5 +360,22 @@ TEST(OfflineSolverTest, ExactAndHybridHessiansReachTheGaussNewtonOptimum) {
   EXPECT_NEAR(hybrid.summary.objective, gn.summary.objective, 1e-6 * gn.summary.objective);
 }
 
+TEST(OfflineSolverTest, RefinementOnDemandReachesTheSameOptimum) {
+  // SolveOffline sets min_refinement_steps = 0 (Ipopt refines only when a solve misses its
+  // residual test); Ipopt's default forces one refinement a solve. Same problem, same optimum.
+  const CmsParameters p = DefaultParameters();
+  const Recording ref = ShortPulse(SignalChannel::kFx, SignalShape::kDoublet, 2.0, 1.0);
+  OfflineOptions options;
+  const OfflineSolution on_demand = SolveOffline(p, ref, options);
+  options.ipopt_options = {{"min_refinement_steps", "1"}};
+  const OfflineSolution forced = SolveOffline(p, ref, options);
+  ASSERT_EQ(on_demand.summary.status, OfflineStatus::kSolved) << on_demand.summary.FullReport();
+  ASSERT_EQ(forced.summary.status, OfflineStatus::kSolved) << forced.summary.FullReport();
+  EXPECT_NEAR(on_demand.summary.objective, forced.summary.objective,
+              1e-8 * forced.summary.objective);
+  EXPECT_LE(std::abs(on_demand.summary.iterations - forced.summary.iterations), 2);
+  EXPECT_LT(on_demand.summary.max_dynamics_violation, 1e-9);
+}
+
 }  // namespace
 }  // namespace cms
