@@ -2,11 +2,22 @@
 # Speed and memory of the offline optimizer (issue 4): wall time, Ipopt iterations and peak resident
 # memory of cms_offline on the bundled 60 s real recording and on a 332 s one (the bundled recording
 # repeated, the length of the paper's car drive), for SM and AM.
-#   bash experiments/bench_offline.sh            # builds into build-offline/ (or $CMS_BUILD_DIR)
+#   bash experiments/bench_offline.sh [extra cms_offline flags, e.g. --hessian=hybrid]
+# Environment:
+#   CMS_BUILD_DIR        build directory (default build-offline/)
+#   CMS_BENCH_CROSSFADE  seconds over which the copies of the 332 s reference are joined (default 1;
+#                        0: butt joints, a 3.86 m/s^2 step in f_x at each of the 5 seams, see
+#                        docs/offline.md)
+#   CMS_BENCH_REPEATS    runs per case (default 1); with more, each run is printed and then the
+#                        median wall time and peak memory
+#   CMS_BENCH_CASES      which cases, default "60:sm 60:am 332:sm 332:am"
 # Needs GNU time (/usr/bin/time, Debian package `time`) for the peak memory.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${CMS_BUILD_DIR:-build-offline}
+crossfade=${CMS_BENCH_CROSSFADE:-1}
+repeats=${CMS_BENCH_REPEATS:-1}
+cases=${CMS_BENCH_CASES:-"60:sm 60:am 332:sm 332:am"}
 if [ ! -x /usr/bin/time ]; then
   echo "bench_offline: /usr/bin/time missing (apt-get install time)" >&2
   exit 2
@@ -18,16 +29,25 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 "$bin/make_long_reference" --duration=59.988 --out="$work/ref60.h5" >/dev/null
-"$bin/make_long_reference" --duration=332 --out="$work/ref332.h5" >/dev/null
+"$bin/make_long_reference" --duration=332 --crossfade="$crossfade" --out="$work/ref332.h5" >/dev/null
 
-echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) at start"
-printf '%-10s %-5s %8s %6s %10s %12s %10s  %s\n' reference model stages iter "wall [s]" "peak [MB]" objective status
-for ref in 60 332; do
-  for model in sm am; do
+median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+
+echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) at start;" \
+  "332 s reference: crossfade ${crossfade} s; cms_offline flags: ${*:-(defaults)}"
+printf '%-10s %-5s %8s %6s %10s %12s %10s %6s  %s\n' reference model stages iter "wall [s]" "peak [MB]" \
+  objective load status
+for c in $cases; do
+  ref=${c%%:*}
+  model=${c##*:}
+  : >"$work/walls"
+  : >"$work/peaks"
+  for ((r = 1; r <= repeats; ++r)); do
     log="$work/log_${ref}_${model}.txt"
+    load=$(cut -d' ' -f1 /proc/loadavg)
     set +e
     /usr/bin/time -v "$bin/cms_offline" --reference="$work/ref$ref.h5" --out="$work/sol_${ref}_${model}.h5" \
-      --model=$model --quiet "$@" >"$log" 2>&1
+      --model="$model" --quiet "$@" >"$log" 2>&1
     rc=$?
     set -e
     wall=$(sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$log" |
@@ -38,7 +58,14 @@ for ref in 60 332; do
     objective=$(echo "$summary" | sed -n 's/.*objective \([^,]*\),.*/\1/p')
     stages=$(echo "$summary" | sed -n 's/.* \([0-9]*\) stages.*/\1/p')
     status=$(echo "$summary" | awk '{print $2}')
-    printf '%-10s %-5s %8s %6s %10.2f %12.0f %10s  %s\n' "${ref} s" "$model" "$stages" "$iter" "$wall" \
-      "$((peak_kb / 1024))" "$objective" "$status (exit $rc)"
+    echo "$wall" >>"$work/walls"
+    echo "$((peak_kb / 1024))" >>"$work/peaks"
+    printf '%-10s %-5s %8s %6s %10.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" "$stages" "$iter" "$wall" \
+      "$((peak_kb / 1024))" "$objective" "$load" "$status (exit $rc)"
   done
+  if ((repeats > 1)); then
+    printf '%-10s %-5s %8s %6s %10.2f %12.0f  median of %d\n' "${ref} s" "$model" "" "" \
+      "$(median <"$work/walls")" "$(median <"$work/peaks")" "$repeats"
+  fi
 done
+echo "load average $(cut -d' ' -f1-3 /proc/loadavg) at the end"

@@ -16,9 +16,9 @@
 
 namespace cms {
 
-// `one` repeated until `duration` seconds (n = round(duration / ts) + 1 samples, time from 0).
-// Copy c >= 1 starts at sample c (n_one - overlap), overlap = round(crossfade / ts); its first
-// `overlap` samples are (1 - a_j) one[n_one - overlap + j] + a_j one[j] with
+// `one` repeated until `duration` seconds (n = round(duration / ts) + 1 samples, time from 0); for
+// n <= n_one the first n samples of `one`, whatever the crossfade. Otherwise copy c >= 1 starts at
+// sample c (n_one - overlap), overlap = round(crossfade / ts), and its first `overlap` samples are (1 - a_j) one[n_one - overlap + j] + a_j one[j] with
 // a_j = (1 - cos(pi j / overlap)) / 2. Throws std::invalid_argument for duration <= 0 or a crossfade
 // outside [0, half the recording).
 inline Recording RepeatRecording(const Recording& one, double duration, double crossfade) {
@@ -30,8 +30,9 @@ inline Recording RepeatRecording(const Recording& one, double duration, double c
     throw std::invalid_argument("RepeatRecording: crossfade must be in [0, " +
                                 std::to_string(0.5 * (n_one - 1) * ts) + ") s");
   }
-  const Eigen::Index period = n_one - overlap;
   const Eigen::Index n = std::lround(duration / ts) + 1;
+  // Up to the recording's own length there is no seam: the recording itself, cut.
+  const Eigen::Index period = n <= n_one ? n_one : n_one - overlap;
   Recording r;
   r.sample_time = ts;
   r.time.resize(n);
@@ -52,7 +53,7 @@ inline Recording RepeatRecording(const Recording& one, double duration, double c
     }
   }
   r.numeric_attributes["duration"] = duration;
-  r.numeric_attributes["crossfade"] = overlap * ts;
+  r.numeric_attributes["crossfade"] = n <= n_one ? 0.0 : overlap * ts;
   return r;
 }
 

@@ -75,6 +75,15 @@ TEST(OfflineLongReferenceTest, BundledRecordingJoinedWithoutASeamStep) {
   EXPECT_LE(LargestStep(RepeatRecording(one, 332.0, 1.0)), own);
 }
 
+TEST(OfflineLongReferenceTest, NoSeamWithinTheRecordingsOwnLength) {
+  // The benchmark's "60 s" case is the bundled recording itself: no crossfade reaches into it.
+  const Recording one = Ramp(100);
+  const Recording r = RepeatRecording(one, 99 * 0.012, 0.3);
+  ASSERT_EQ(r.size(), 100);
+  for (Eigen::Index i = 0; i < r.size(); ++i) EXPECT_EQ(r.Output(i), one.Output(i)) << i;
+  EXPECT_EQ(r.numeric_attributes.at("crossfade"), 0.0);
+}
+
 TEST(OfflineLongReferenceTest, RejectsBadArguments) {
   const Recording one = Ramp(100);
   EXPECT_THROW(RepeatRecording(one, 0.0, 0.0), std::invalid_argument);
