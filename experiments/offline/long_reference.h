@@ -18,9 +18,9 @@ namespace cms {
 
 // `one` repeated until `duration` seconds (n = round(duration / ts) + 1 samples, time from 0); for
 // n <= n_one the first n samples of `one`, whatever the crossfade. Otherwise copy c >= 1 starts at
-// sample c (n_one - overlap), overlap = round(crossfade / ts), and its first `overlap` samples are (1 - a_j) one[n_one - overlap + j] + a_j one[j] with
-// a_j = (1 - cos(pi j / overlap)) / 2. Throws std::invalid_argument for duration <= 0 or a crossfade
-// outside [0, half the recording).
+// sample c (n_one - overlap), overlap = round(crossfade / ts), and its first `overlap` samples are
+// (1 - a_j) one[n_one - overlap + j] + a_j one[j], a_j = (1 - cos(pi j / overlap)) / 2.
+// Throws std::invalid_argument for duration <= 0 or a crossfade outside [0, half the recording).
 inline Recording RepeatRecording(const Recording& one, double duration, double crossfade) {
   const double ts = one.sample_time;
   const Eigen::Index n_one = one.size();
