@@ -9,7 +9,7 @@
 #                        0: butt joints, a 3.86 m/s^2 step in f_x at each of the 5 seams, see
 #                        docs/offline.md)
 #   CMS_BENCH_REPEATS    runs per case (default 1); with more, each run is printed and then the
-#                        median wall time and peak memory
+#                        median wall time, CPU time (user + system) and peak memory
 #   CMS_BENCH_CASES      which cases, default "60:sm 60:am 332:sm 332:am"
 # Needs GNU time (/usr/bin/time, Debian package `time`) for the peak memory.
 set -euo pipefail
@@ -35,13 +35,14 @@ median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] 
 
 echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) at start;" \
   "332 s reference: crossfade ${crossfade} s; cms_offline flags: ${*:-(defaults)}"
-printf '%-10s %-5s %8s %6s %10s %12s %10s %6s  %s\n' reference model stages iter "wall [s]" "peak [MB]" \
-  objective load status
+printf '%-10s %-5s %8s %6s %10s %9s %12s %10s %6s  %s\n' reference model stages iter "wall [s]" \
+  "cpu [s]" "peak [MB]" objective load status
 for c in $cases; do
   ref=${c%%:*}
   model=${c##*:}
   : >"$work/walls"
   : >"$work/peaks"
+  : >"$work/cpus"
   for ((r = 1; r <= repeats; ++r)); do
     log="$work/log_${ref}_${model}.txt"
     load=$(cut -d' ' -f1 /proc/loadavg)
@@ -53,6 +54,7 @@ for c in $cases; do
     wall=$(sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$log" |
            awk -F: '{ if (NF == 3) print $1 * 3600 + $2 * 60 + $3; else print $1 * 60 + $2 }')
     peak_kb=$(sed -n 's/.*Maximum resident set size (kbytes): //p' "$log")
+    cpu=$(awk -F': ' '/User time \(seconds\)|System time \(seconds\)/ { t += $2 } END { print t }' "$log")
     summary=$(grep '^status ' "$log" || echo "status ? (exit $rc)")
     iter=$(echo "$summary" | sed -n 's/.*), \([0-9]*\) iterations.*/\1/p')
     objective=$(echo "$summary" | sed -n 's/.*objective \([^,]*\),.*/\1/p')
@@ -60,12 +62,13 @@ for c in $cases; do
     status=$(echo "$summary" | awk '{print $2}')
     echo "$wall" >>"$work/walls"
     echo "$((peak_kb / 1024))" >>"$work/peaks"
-    printf '%-10s %-5s %8s %6s %10.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" "$stages" "$iter" "$wall" \
-      "$((peak_kb / 1024))" "$objective" "$load" "$status (exit $rc)"
+    echo "$cpu" >>"$work/cpus"
+    printf '%-10s %-5s %8s %6s %10.2f %9.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" "$stages" "$iter" \
+      "$wall" "$cpu" "$((peak_kb / 1024))" "$objective" "$load" "$status (exit $rc)"
   done
   if ((repeats > 1)); then
-    printf '%-10s %-5s %8s %6s %10.2f %12.0f  median of %d\n' "${ref} s" "$model" "" "" \
-      "$(median <"$work/walls")" "$(median <"$work/peaks")" "$repeats"
+    printf '%-10s %-5s %8s %6s %10.2f %9.2f %12.0f  median of %d\n' "${ref} s" "$model" "" "" \
+      "$(median <"$work/walls")" "$(median <"$work/cpus")" "$(median <"$work/peaks")" "$repeats"
   fi
 done
 echo "load average $(cut -d' ' -f1-3 /proc/loadavg) at the end"
