@@ -2,7 +2,9 @@
 # Speed and memory of the offline optimizer (issue 4): wall time, Ipopt iterations and peak resident
 # memory of cms_offline on the bundled 60 s real recording and on a 332 s one (the bundled recording
 # repeated, the length of the paper's car drive), for SM and AM.
-#   bash experiments/bench_offline.sh [extra cms_offline flags, e.g. --hessian=hybrid]
+#   bash experiments/bench_offline.sh [extra cms_offline flags, e.g. --hessian=gauss-newton]
+# The "exact" column is the iteration after which the (default) hybrid Hessian switched from
+# Gauss-Newton to the exact Hessian, "-" if it never did.
 # Environment:
 #   CMS_BUILD_DIR        build directory (default build-offline/)
 #   CMS_BENCH_CROSSFADE  seconds over which the copies of the 332 s reference are joined (default 1;
@@ -35,8 +37,8 @@ median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] 
 
 echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) at start;" \
   "332 s reference: crossfade ${crossfade} s; cms_offline flags: ${*:-(defaults)}"
-printf '%-10s %-5s %8s %6s %10s %9s %12s %10s %6s  %s\n' reference model stages iter "wall [s]" \
-  "cpu [s]" "peak [MB]" objective load status
+printf '%-10s %-5s %8s %6s %6s %10s %9s %12s %10s %6s  %s\n' reference model stages iter exact \
+  "wall [s]" "cpu [s]" "peak [MB]" objective load status
 for c in $cases; do
   ref=${c%%:*}
   model=${c##*:}
@@ -60,14 +62,15 @@ for c in $cases; do
     objective=$(echo "$summary" | sed -n 's/.*objective \([^,]*\),.*/\1/p')
     stages=$(echo "$summary" | sed -n 's/.* \([0-9]*\) stages.*/\1/p')
     status=$(echo "$summary" | awk '{print $2}')
+    exact=$(sed -n 's/^exact Hessian from iteration \([0-9]*\).*/\1/p' "$log")
     echo "$wall" >>"$work/walls"
     echo "$((peak_kb / 1024))" >>"$work/peaks"
     echo "$cpu" >>"$work/cpus"
-    printf '%-10s %-5s %8s %6s %10.2f %9.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" "$stages" "$iter" \
-      "$wall" "$cpu" "$((peak_kb / 1024))" "$objective" "$load" "$status (exit $rc)"
+    printf '%-10s %-5s %8s %6s %6s %10.2f %9.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" "$stages" \
+      "$iter" "${exact:--}" "$wall" "$cpu" "$((peak_kb / 1024))" "$objective" "$load" "$status (exit $rc)"
   done
   if ((repeats > 1)); then
-    printf '%-10s %-5s %8s %6s %10.2f %9.2f %12.0f  median of %d\n' "${ref} s" "$model" "" "" \
+    printf '%-10s %-5s %8s %6s %6s %10.2f %9.2f %12.0f  median of %d\n' "${ref} s" "$model" "" "" "" \
       "$(median <"$work/walls")" "$(median <"$work/cpus")" "$(median <"$work/peaks")" "$repeats"
   fi
 done

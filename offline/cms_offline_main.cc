@@ -3,7 +3,7 @@
 // the optimal trajectory as a Trajectory file (SPEC 9) at the stage times.
 //
 //   cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] [--config=FILE]
-//               [--warm_start=SOL.h5] [--hessian=gauss-newton|exact|lbfgs|hybrid] [--tol=1e-6]
+//               [--warm_start=SOL.h5] [--hessian=hybrid|gauss-newton|exact|lbfgs] [--tol=1e-6]
 //               [--max_iter=1000] [--max_wall_time=0] [--quiet]
 //
 // Progress (iteration, objective, infeasibility, elapsed time) goes to stderr at most once a
@@ -33,8 +33,9 @@ DEFINE_int32(stage_steps, 4,
 DEFINE_string(config, "", "parameter file overriding the defaults (core/config.h keys)");
 DEFINE_string(warm_start, "",
               "an earlier solution file of the same model and length to start from");
-DEFINE_string(hessian, "gauss-newton",
-              "gauss-newton, exact, lbfgs, or hybrid (Gauss-Newton, then exact)");
+DEFINE_string(hessian, "hybrid",
+              "hybrid (Gauss-Newton, exact once Gauss-Newton stalls at mu <= 1e-9), gauss-newton, "
+              "exact, or lbfgs");
 DEFINE_double(tol, 1e-6, "Ipopt convergence tolerance");
 DEFINE_int32(max_iter, 1000, "Ipopt iteration limit");
 DEFINE_double(max_wall_time, 0.0, "stop after this many seconds (0: no limit)");

@@ -44,6 +44,9 @@ struct OfflineSummary {
   // omega_y, omega_z [m/s^2, rad/s].
   Eigen::Matrix<double, 6, 1> rms_error = Eigen::Matrix<double, 6, 1>::Zero();
   double max_dynamics_violation = 0.0;  // largest |x_{k+1} - F(x_k, u_k)| at the solution
+  // The hybrid Hessian's switch: the iteration after which the exact Hessian replaced Gauss-Newton
+  // (its steps from iteration exact_hessian_from + 1 on use it); -1: never switched.
+  int exact_hessian_from = -1;
 
   // One line: status, iterations, objective, wall time.
   std::string BriefReport() const;

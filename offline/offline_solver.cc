@@ -99,6 +99,9 @@ std::string OfflineSummary::FullReport() const {
   std::ostringstream out;
   out << BriefReport() << "\n";
   out << "max dynamics violation " << Format("%.3g", max_dynamics_violation) << "\n";
+  if (exact_hessian_from >= 0) {
+    out << "exact Hessian from iteration " << exact_hessian_from << " (Gauss-Newton stalled)\n";
+  }
   out << "channel    RMS error\n";
   for (int c = 0; c < 6; ++c) {
     char line[64];
@@ -122,6 +125,10 @@ bool OfflineOptions::Validate(std::string* error) const {
   }
   if (!(progress_interval >= 0.0)) return fail("progress_interval must be >= 0");
   if (!(hybrid_switch_mu > 0.0)) return fail("hybrid_switch_mu must be positive");
+  if (hybrid_stall_iterations < 0) return fail("hybrid_stall_iterations must be >= 0");
+  if (!(hybrid_stall_ratio > 0.0) || !std::isfinite(hybrid_stall_ratio)) {
+    return fail("hybrid_stall_ratio must be positive and finite");
+  }
   if (initial_state && !initial_state->allFinite()) return fail("initial_state is not finite");
   if (derivative_test != "none" && derivative_test != "first-order" &&
       derivative_test != "second-order") {
@@ -364,8 +371,10 @@ class OfflineTnlp : public Ipopt::TNLP {
                              const Ipopt::IpoptData* ip_data,
                              Ipopt::IpoptCalculatedQuantities* ip_cq) override {
     iterations_ = iter;
-    if (options_.hessian == OfflineHessian::kHybrid && mu <= options_.hybrid_switch_mu) {
+    if (options_.hessian == OfflineHessian::kHybrid && mode_ == HessianMode::kGaussNewton &&
+        mode == Ipopt::RegularMode && GaussNewtonStalled(mu, inf_du)) {
       mode_ = HessianMode::kExact;
+      exact_hessian_from_ = iter;
     }
     const double elapsed = Seconds(t0_);
     last_progress_ = {static_cast<int>(iter), obj_value, inf_pr, inf_du, mu, elapsed};
@@ -383,6 +392,7 @@ class OfflineTnlp : public Ipopt::TNLP {
   }
 
   const Eigen::VectorXd& solution() const { return solution_; }
+  int exact_hessian_from() const { return exact_hessian_from_; }
   bool finalized() const { return finalized_; }
   int iterations() const { return iterations_; }
   int evaluations() const { return evaluations_; }
@@ -393,6 +403,27 @@ class OfflineTnlp : public Ipopt::TNLP {
   const Eigen::VectorXd& lambda() const { return lambda_; }
 
  private:
+  // The hybrid switch (OfflineOptions::hybrid_stall_iterations): true once mu is at most
+  // hybrid_switch_mu and the smallest inf_du of the last W iterations there is above
+  // hybrid_stall_ratio times the smallest before them. The best values, not the last ones, so that
+  // Gauss-Newton's zig-zag (a halved step, a second-order correction) neither triggers nor hides
+  // a stall.
+  bool GaussNewtonStalled(double mu, double inf_du) {
+    if (mu > options_.hybrid_switch_mu) {
+      floor_inf_du_.clear();  // the adaptive strategy raised mu again: start over
+      return false;
+    }
+    const int window = options_.hybrid_stall_iterations;
+    if (window == 0) return true;
+    floor_inf_du_.push_back(inf_du);
+    const int n = static_cast<int>(floor_inf_du_.size());
+    if (n <= window) return false;
+    const auto split = floor_inf_du_.end() - window;
+    const double best_before = *std::min_element(floor_inf_du_.begin(), split);
+    const double best_recent = *std::min_element(split, floor_inf_du_.end());
+    return best_recent > options_.hybrid_stall_ratio * best_before;
+  }
+
   void Update(const Ipopt::Number* x, bool new_x) {
     if (new_x || !linearized_) {
       const Clock::time_point t = Clock::now();
@@ -418,6 +449,8 @@ class OfflineTnlp : public Ipopt::TNLP {
   bool have_progress_ = false;
   OfflineProgress last_progress_;
   double last_report_ = 0.0;
+  int exact_hessian_from_ = -1;
+  std::vector<double> floor_inf_du_;  // inf_du of the iterations with mu <= hybrid_switch_mu
   Eigen::VectorXd solution_, z_lower_, z_upper_, lambda_;
 };
 
@@ -555,6 +588,7 @@ OfflineSolution SolveOffline(const CmsParameters& params, const Recording& recor
   summary.iterations = tnlp->iterations();
   summary.function_evaluations = tnlp->evaluations();
   summary.evaluation_time = tnlp->evaluation_time();
+  summary.exact_hessian_from = tnlp->exact_hessian_from();
 
   // The trajectory at the final iterate (or the start if Ipopt stopped before one).
   const Eigen::VectorXd& z = tnlp->solution();

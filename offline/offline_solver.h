@@ -3,7 +3,7 @@
 // tightening, no Levenberg-Marquardt term) over all stages of the recording at once with Ipopt and
 // MUMPS, for the plain model (SM) or the augmented model with vibration states (AM, Sec. VI).
 //
-//   cms::OfflineOptions options;            // defaults: SM, m from params, Gauss-Newton, tol 1e-6
+//   cms::OfflineOptions options;            // defaults: SM, m from params, hybrid Hessian, tol 1e-6
 //   options.model = cms::OfflineModel::kAm;
 //   cms::OfflineSolution s = cms::SolveOffline(params, recording, options);
 //   if (!cms::Converged(s.summary.status)) ...;
@@ -29,8 +29,11 @@ enum class OfflineHessian {
   kGaussNewton,  // sum J' W J of the least-squares cost; the AM dynamics' curvature is dropped
   kExact,        // exact Hessian of the Lagrangian (second-order jets; slow)
   kLbfgs,        // Ipopt's limited-memory quasi-Newton
-  // Gauss-Newton until the barrier parameter reaches hybrid_switch_mu, then exact: removes the
-  // linearly convergent tail of Gauss-Newton on long recordings.
+  // The default. Gauss-Newton, switching to the exact Hessian for the remaining iterations once the
+  // barrier parameter is at most hybrid_switch_mu and Gauss-Newton has stalled there (see
+  // OfflineOptions::hybrid_stall_iterations): removes Gauss-Newton's linearly convergent tail on
+  // references with steps beyond the simulator's reach, and costs nothing where Gauss-Newton
+  // converges fast (docs/offline.md).
   kHybrid,
 };
 std::string ToString(OfflineHessian hessian);  // "gauss-newton", "exact", "lbfgs", "hybrid"
@@ -50,11 +53,21 @@ struct OfflineOptions {
   OfflineModel model = OfflineModel::kSm;
   // m, the stage length T = m ts; 0 takes params.stage_steps.
   int stage_steps = 0;
-  OfflineHessian hessian = OfflineHessian::kGaussNewton;
+  OfflineHessian hessian = OfflineHessian::kHybrid;
   double tol = 1e-6;  // Ipopt tol (on the scaled NLP error, see docs/offline.md)
   int max_iter = 1000;
   double max_wall_time = 0.0;      // [s]; 0: no limit
-  double hybrid_switch_mu = 1e-9;  // kHybrid: switch to the exact Hessian below this mu
+  // kHybrid: the exact Hessian is considered only once mu <= hybrid_switch_mu (Ipopt's floor with
+  // the adaptive strategy is mu_min = 1e-11; 1e-9 is reached a few iterations before it).
+  double hybrid_switch_mu = 1e-9;
+  // kHybrid stall test, over the iterations with mu <= hybrid_switch_mu (restarted if mu rises
+  // again): switch when the smallest dual infeasibility of the last hybrid_stall_iterations of them
+  // is above hybrid_stall_ratio times the smallest before them, i.e. Gauss-Newton has not halved it
+  // in 3 iterations (< x0.79 an iteration). Measured (docs/offline.md): where Gauss-Newton converges
+  // fast it gains x0.4 an iteration at the floor (x0.06 in 3), where it stalls x0.87-0.9 (x0.6-0.7
+  // in 3). 0 iterations: switch as soon as mu <= hybrid_switch_mu (the earlier hybrid rule).
+  int hybrid_stall_iterations = 3;
+  double hybrid_stall_ratio = 0.5;
   // x_0 of eq. (11); unset: the neutral state x_neut. w_0 = 0 always.
   std::optional<VecX> initial_state;
   // Called from Ipopt's iteration callback, at most once per progress_interval seconds, and once at

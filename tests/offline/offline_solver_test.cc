@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "io/errors.h"
+#include "io/imu_import.h"
 #include "offline/offline_trajectory.h"
 #include "tests/offline/offline_test_util.h"
 
@@ -302,6 +303,12 @@ TEST(OfflineOptionsTest, ValidateRejectsNonsense) {
   EXPECT_FALSE(o.Validate(&why));
   o.hessian = OfflineHessian::kExact;
   EXPECT_TRUE(o.Validate(&why));
+  o = OfflineOptions();
+  o.hybrid_stall_iterations = -1;
+  EXPECT_FALSE(o.Validate(&why));
+  o = OfflineOptions();
+  o.hybrid_stall_ratio = 0.0;
+  EXPECT_FALSE(o.Validate(&why));
   OfflineHessian h;
   EXPECT_TRUE(ParseOfflineHessian("hybrid", &h));
   EXPECT_EQ(h, OfflineHessian::kHybrid);
@@ -348,6 +355,7 @@ TEST(OfflineSolverTest, ExactAndHybridHessiansReachTheGaussNewtonOptimum) {
   OfflineOptions options;
   options.tol = 1e-8;
   options.stage_steps = 8;  // few stages: the exact Hessian costs about a millisecond a stage
+  options.hessian = OfflineHessian::kGaussNewton;
   const OfflineSolution gn = SolveOffline(p, ref, options);
   options.hessian = OfflineHessian::kExact;
   const OfflineSolution exact = SolveOffline(p, ref, options);
@@ -355,9 +363,58 @@ TEST(OfflineSolverTest, ExactAndHybridHessiansReachTheGaussNewtonOptimum) {
   EXPECT_NEAR(exact.summary.objective, gn.summary.objective, 1e-6 * gn.summary.objective);
   options.hessian = OfflineHessian::kHybrid;
   options.hybrid_switch_mu = 1e-6;  // switch early, so that the exact part surely runs
+  options.hybrid_stall_iterations = 0;  // on mu alone
   const OfflineSolution hybrid = SolveOffline(p, ref, options);
   ASSERT_EQ(hybrid.summary.status, OfflineStatus::kSolved) << hybrid.summary.FullReport();
+  EXPECT_GE(hybrid.summary.exact_hessian_from, 0);
   EXPECT_NEAR(hybrid.summary.objective, gn.summary.objective, 1e-6 * gn.summary.objective);
+}
+
+TEST(OfflineSolverTest, DefaultHybridStaysGaussNewtonWhereItConvergesFast) {
+  // The first 8 s of the bundled city drive: Gauss-Newton gains x0.2-0.3 an iteration once mu is
+  // at its floor (22 iterations), so the default (hybrid) never switches and takes its iterates.
+  const CmsParameters p = DefaultParameters();
+  const Recording drive = LoadBundledRecording();
+  const Eigen::Index keep = 8.0 / drive.sample_time + 1;
+  Recording ref = drive;
+  ref.time.conservativeResize(keep);
+  ref.specific_force.conservativeResize(keep, 3);
+  ref.angular_velocity.conservativeResize(keep, 3);
+  OfflineOptions options;
+  ASSERT_EQ(options.hessian, OfflineHessian::kHybrid);
+  const OfflineSolution hybrid = SolveOffline(p, ref, options);
+  ASSERT_EQ(hybrid.summary.status, OfflineStatus::kSolved) << hybrid.summary.FullReport();
+  EXPECT_EQ(hybrid.summary.exact_hessian_from, -1);
+  options.hessian = OfflineHessian::kGaussNewton;
+  const OfflineSolution gn = SolveOffline(p, ref, options);
+  EXPECT_EQ(gn.summary.exact_hessian_from, -1);
+  EXPECT_EQ(hybrid.summary.iterations, gn.summary.iterations);
+  EXPECT_EQ(hybrid.summary.objective, gn.summary.objective);  // the same iterates
+}
+
+TEST(OfflineSolverTest, DefaultHybridSwitchesWhenGaussNewtonStalls) {
+  // The paper's 1 s f_x pulse at 4 m/s^2, beyond the simulator's reach: at the barrier floor
+  // Gauss-Newton gains only x0.8-0.9 an iteration (86 iterations measured); the default switches
+  // to the exact Hessian once that is seen over 3 iterations and converges in 24.
+  const CmsParameters p = DefaultParameters();
+  SyntheticSignalOptions pulse;  // as cms_signal makes it: 3 s at rest before, 5 s after
+  pulse.shape = SignalShape::kPulse;
+  pulse.channel = SignalChannel::kFx;
+  pulse.amplitude = 4.0;
+  pulse.duration = 1.0;
+  const Recording ref = MakeSyntheticSignal(pulse);
+  OfflineOptions options;
+  const OfflineSolution hybrid = SolveOffline(p, ref, options);
+  ASSERT_EQ(hybrid.summary.status, OfflineStatus::kSolved) << hybrid.summary.FullReport();
+  EXPECT_GE(hybrid.summary.exact_hessian_from, 0);
+  options.hessian = OfflineHessian::kGaussNewton;
+  const OfflineSolution gn = SolveOffline(p, ref, options);
+  ASSERT_EQ(gn.summary.status, OfflineStatus::kSolved) << gn.summary.FullReport();
+  // Measured 24 against 86; half is a wide margin for rounding differences.
+  EXPECT_LT(hybrid.summary.iterations, gn.summary.iterations / 2);
+  EXPECT_GT(hybrid.summary.exact_hessian_from, hybrid.summary.iterations / 2);  // not at once
+  EXPECT_NEAR(hybrid.summary.objective, gn.summary.objective, 1e-6 * gn.summary.objective);
+  EXPECT_LT(hybrid.summary.max_dynamics_violation, 1e-9);
 }
 
 TEST(OfflineSolverTest, RefinementOnDemandReachesTheSameOptimum) {
