@@ -66,12 +66,14 @@ for c in $cases; do
     echo "$wall" >>"$work/walls"
     echo "$((peak_kb / 1024))" >>"$work/peaks"
     echo "$cpu" >>"$work/cpus"
-    printf '%-10s %-5s %8s %6s %6s %10.2f %9.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" "$stages" \
-      "$iter" "${exact:--}" "$wall" "$cpu" "$((peak_kb / 1024))" "$objective" "$load" "$status (exit $rc)"
+    printf '%-10s %-5s %8s %6s %6s %10.2f %9.2f %12.0f %10s %6s  %s\n' "${ref} s" "$model" \
+      "$stages" "$iter" "${exact:--}" "$wall" "$cpu" "$((peak_kb / 1024))" "$objective" "$load" \
+      "$status (exit $rc)"
   done
   if ((repeats > 1)); then
-    printf '%-10s %-5s %8s %6s %6s %10.2f %9.2f %12.0f  median of %d\n' "${ref} s" "$model" "" "" "" \
-      "$(median <"$work/walls")" "$(median <"$work/cpus")" "$(median <"$work/peaks")" "$repeats"
+    printf '%-10s %-5s %8s %6s %6s %10.2f %9.2f %12.0f  median of %d\n' "${ref} s" "$model" \
+      "" "" "" "$(median <"$work/walls")" "$(median <"$work/cpus")" "$(median <"$work/peaks")" \
+      "$repeats"
   fi
 done
 echo "load average $(cut -d' ' -f1-3 /proc/loadavg) at the end"

@@ -3,7 +3,7 @@
 // tightening, no Levenberg-Marquardt term) over all stages of the recording at once with Ipopt and
 // MUMPS, for the plain model (SM) or the augmented model with vibration states (AM, Sec. VI).
 //
-//   cms::OfflineOptions options;            // defaults: SM, m from params, hybrid Hessian, tol 1e-6
+//   cms::OfflineOptions options;            // defaults: SM, m from params, hybrid, tol 1e-6
 //   options.model = cms::OfflineModel::kAm;
 //   cms::OfflineSolution s = cms::SolveOffline(params, recording, options);
 //   if (!cms::Converged(s.summary.status)) ...;
@@ -62,10 +62,11 @@ struct OfflineOptions {
   double hybrid_switch_mu = 1e-9;
   // kHybrid stall test, over the iterations with mu <= hybrid_switch_mu (restarted if mu rises
   // again): switch when the smallest dual infeasibility of the last hybrid_stall_iterations of them
-  // is above hybrid_stall_ratio times the smallest before them, i.e. Gauss-Newton has not halved it
-  // in 3 iterations (< x0.79 an iteration). Measured (docs/offline.md): where Gauss-Newton converges
-  // fast it gains x0.4 an iteration at the floor (x0.06 in 3), where it stalls x0.87-0.9 (x0.6-0.7
-  // in 3). 0 iterations: switch as soon as mu <= hybrid_switch_mu (the earlier hybrid rule).
+  // is above hybrid_stall_ratio times the smallest before them, i.e. Gauss-Newton has not halved
+  // it in 3 iterations (slower than x0.79 an iteration). Measured (docs/offline.md): on the real
+  // drive that ratio stayed <= 0.31 (60 s, 332 s: <= 0.12), where Gauss-Newton stalls (steps
+  // beyond reach) it was 0.6-1.2. 0 iterations: switch as soon as mu <= hybrid_switch_mu (the
+  // earlier hybrid rule).
   int hybrid_stall_iterations = 3;
   double hybrid_stall_ratio = 0.5;
   // x_0 of eq. (11); unset: the neutral state x_neut. w_0 = 0 always.
