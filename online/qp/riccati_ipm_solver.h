@@ -139,6 +139,16 @@ struct BoundBlock {
     a = std::min(a, (dlam_u < 0.0).select(-lam_u / dlam_u, big).minCoeff());
     return std::min(a, alpha_max);
   }
+  // Adds the bound steps that a correction dz of the primal step implies (zero slack and
+  // complementarity right-hand sides; see RiccatiIpmSolver::RefineStep).
+  template <typename V>
+  void AddCorrection(const V& dz) {
+    const Vec c = dz.array();
+    dt_l += has_lower * c;
+    dt_u -= has_upper * c;
+    dlam_l -= lam_l * c * inv_t_l;
+    dlam_u += lam_u * c * inv_t_u;
+  }
   double ComplementarityAfter(double alpha) const {
     return ((t_l + alpha * dt_l) * (lam_l + alpha * dlam_l)).sum() +
            ((t_u + alpha * dt_u) * (lam_u + alpha * dlam_u)).sum();
@@ -220,6 +230,9 @@ class RiccatiIpmSolver {
     gx_.resize(N_ + 1);
     gu_.resize(N_);
     dx_.resize(N_ + 1);
+    cx_.resize(N_ + 1);
+    cu_.resize(N_);
+    cpi_.resize(N_);
     du_.resize(N_);
     dpi_.resize(N_);
     P_.assign(N_ + 1, PaddedMatrix::Zero());
@@ -258,6 +271,7 @@ class RiccatiIpmSolver {
     qp.CheckSizes();
     summary_.status = SolverStatus::kNotSolved;
     summary_.iterations = 0;
+    summary_.stable_factorizations = 0;
     summary_.iteration_stats.clear();
     summary_.objective = summary_.res_stationarity = summary_.res_equality =
         summary_.res_inequality = summary_.mu = std::numeric_limits<double>::quiet_NaN();
@@ -271,6 +285,11 @@ class RiccatiIpmSolver {
 
  private:
   static constexpr int NA = NU;           // Axes in the structured form.
+  // Lowest centring target sigma mu, relative to Options::tol_complementarity.
+  static constexpr double kTargetFloorFraction = 0.1;
+  // Iterative refinement stops once the step's stationarity residual is below this fraction of
+  // Options::tol_stationarity.
+  static constexpr double kRefinementFraction = 0.1;
   static constexpr int NW = NX - 2 * NU;  // Dense rows below the axis rows (vibration states).
   static constexpr bool kStructurable = NX >= 2 * NU;
   static constexpr int NWS = NW > 0 ? NW : 1;  // Storage size of the dense-row blocks.
@@ -324,7 +343,16 @@ class RiccatiIpmSolver {
 
       for (auto& b : xb_) b.Barrier();
       for (auto& b : ub_) b.Barrier();
-      if (!Factorize(qp)) {
+      // The fast recursion forms P_k = Q + D + A'PA - Ls'Ls by cancellation, which at tiny mu (barrier
+      // terms beyond 1e15) can lose positive definiteness; the stable form then takes over.
+      bool stable = options_.stable_factorization;
+      bool factorized = !stable && Factorize(qp);
+      if (!factorized) {
+        stable = true;
+        factorized = FactorizeStable(qp);
+        ++summary_.stable_factorizations;
+      }
+      if (!factorized) {
         status = SolverStatus::kFactorizationFailed;
         break;
       }
@@ -339,10 +367,24 @@ class RiccatiIpmSolver {
       mu_aff /= std::max(num_bounds_, 1);
       const double ratio = mu_ > 0.0 ? std::clamp(mu_aff / mu_, 0.0, 1.0) : 0.0;
       const double sigma = ratio * ratio * ratio;
-      // Corrector step with the same factorisation.
-      for (auto& b : xb_) b.CorrectorRhs(sigma * mu_);
-      for (auto& b : ub_) b.CorrectorRhs(sigma * mu_);
+      // Corrector step with the same factorisation. The centring target stays above a fraction of
+      // the complementarity tolerance: going further buys no accuracy and makes the barrier terms
+      // lam / t of active bounds (about lam^2 / mu) so large that the factorisation breaks down.
+      const double target = std::max(sigma * mu_, kTargetFloorFraction * options_.tol_complementarity);
+      for (auto& b : xb_) b.CorrectorRhs(target);
+      for (auto& b : ub_) b.CorrectorRhs(target);
       SolveNewton(qp);
+      if (mu_ < options_.refinement_below_mu && !RefineStep(qp) && !stable) {
+        // Refinement did not converge: the fast factorisation is too far off. Redo the corrector
+        // with the stable one (same right-hand side).
+        ++summary_.stable_factorizations;
+        if (!FactorizeStable(qp)) {
+          status = SolverStatus::kFactorizationFailed;
+          break;
+        }
+        SolveNewton(qp);
+        RefineStep(qp);
+      }
       const double alpha = std::min(1.0, options_.fraction_to_boundary * MaxStep(1.0 / options_.fraction_to_boundary));
       stats.alpha_affine = alpha_aff;
       stats.sigma = sigma;
@@ -699,20 +741,66 @@ class RiccatiIpmSolver {
         Pk.noalias() -= LsT_[k].lazyProduct(LsT_[k].transpose());
       }
     }
-    if (!x0_all_fixed_) {
-      // Reduced system of the free components of x_0: fixed rows and columns replaced by identity.
-      P0_ = P_[0].template topLeftCorner<NX, NX>();
-      for (int i = 0; i < NX; ++i) {
-        if (fixed0_(i) > 0.0) {
-          P0_.row(i).setZero();
-          P0_.col(i).setZero();
-          P0_(i, i) = 1.0;
-        }
+    return FactorizeInitialState();
+  }
+
+  // The same factorisation in the stable (Joseph) form, with dense kernels: with the gain
+  // K = Rbar^{-1} Sbar and A_cl = A - B K,
+  //   P_k = Q + D_x - S'K - K'S + K'(R + D_u)K + A_cl' P_{k+1} A_cl,
+  // a sum of positive semi-definite terms instead of a difference, so rounding cannot make P_k
+  // indefinite. About twice the flops of Factorize(); used only where that one broke down.
+  bool FactorizeStable(const Qp& qp) {
+    P_[N_].setZero();
+    P_[N_].template topLeftCorner<NX, NX>() = qp.Q[N_];
+    P_[N_].diagonal().template head<NX>() += xb_[N_].diag.matrix();
+    for (int k = N_ - 1; k >= 0; --k) {
+      const auto P = P_[k + 1].template topLeftCorner<NX, NX>();
+      const StateMatrix& A = qp.A[k];
+      const InputGain& B = qp.B[k];
+      const InputGain PB = P * B;
+      InputMatrix R = qp.R[k];
+      R.diagonal() += ub_[k].diag.matrix();
+      Rbar_ = R;
+      Rbar_.noalias() += B.transpose() * PB;
+      CrossMatrix Sbar = qp.S[k];
+      Sbar.noalias() += PB.transpose() * A;
+      if (!internal::CholeskyInverse<NU>(Rbar_, &Linv_[k])) return false;
+      const CrossMatrix Ls = Linv_[k] * Sbar;
+      LsT_[k].setZero();
+      LsT_[k].template topRows<NX>() = Ls.transpose();
+      if (k > 0 || !x0_all_fixed_) {
+        const CrossMatrix K = Linv_[k].transpose() * Ls;
+        StateMatrix Acl = A;
+        Acl.noalias() -= B * K;
+        const StateMatrix PAcl = P * Acl;
+        const CrossMatrix RK = R * K;
+        StateMatrix Pk = qp.Q[k];
+        Pk.diagonal() += xb_[k].diag.matrix();
+        Pk.noalias() -= qp.S[k].transpose() * K;
+        Pk.noalias() -= K.transpose() * qp.S[k];
+        Pk.noalias() += K.transpose() * RK;
+        Pk.noalias() += Acl.transpose() * PAcl;
+        P_[k].setZero();
+        P_[k].template topLeftCorner<NX, NX>() = 0.5 * (Pk + Pk.transpose());
       }
-      llt0_.compute(P0_);
-      if (llt0_.info() != Eigen::Success) return false;
     }
-    return true;
+    return FactorizeInitialState();
+  }
+
+  // Cholesky factor of the reduced system of the free components of x_0 (fixed rows and columns
+  // replaced by identity); true if there are none.
+  bool FactorizeInitialState() {
+    if (x0_all_fixed_) return true;
+    P0_ = P_[0].template topLeftCorner<NX, NX>();
+    for (int i = 0; i < NX; ++i) {
+      if (fixed0_(i) > 0.0) {
+        P0_.row(i).setZero();
+        P0_.col(i).setZero();
+        P0_(i, i) = 1.0;
+      }
+    }
+    llt0_.compute(P0_);
+    return llt0_.info() == Eigen::Success;
   }
 
   // Solves the Newton system for the current right-hand side (reduced gradient from the bounds'
@@ -722,10 +810,75 @@ class RiccatiIpmSolver {
       gx_[k] = rx_[k] + xb_[k].Gradient().matrix();
       if (k < N_) gu_[k] = ru_[k] + ub_[k].Gradient().matrix();
     }
+    Sweep(qp, /*with_dynamics_residual=*/true, &dx_, &du_, &dpi_);
+    for (int k = 0; k <= N_; ++k) {
+      xb_[k].RecoverSteps(dx_[k]);
+      if (k < N_) ub_[k].RecoverSteps(du_[k]);
+    }
+  }
+
+  // Iterative refinement of the step (dx, du, dpi, dt, dlam) with the same factorisation. By
+  // construction the step meets the linearised dynamics, slack and complementarity equations to
+  // rounding; only the stationarity rows carry the factorisation's error, which the barrier terms
+  // D = lam / t of active bounds (1e10 and more at small mu) make large. So each correction solves
+  // the Newton system for the stationarity residual of the step alone. Up to
+  // Options::refinement_steps corrections, until that residual is below a fraction of
+  // tol_stationarity; false if it is not.
+  bool RefineStep(const Qp& qp) {
+    const double target = kRefinementFraction * options_.tol_stationarity;
+    for (int r = 0;; ++r) {
+      const double residual = StepStationarityResidual(qp);
+      if (residual <= target) return true;
+      if (r == options_.refinement_steps || !std::isfinite(residual)) return false;
+      Sweep(qp, /*with_dynamics_residual=*/false, &cx_, &cu_, &cpi_);
+      for (int k = 0; k <= N_; ++k) {
+        dx_[k] += cx_[k];
+        xb_[k].AddCorrection(cx_[k]);
+        if (k == N_) break;
+        du_[k] += cu_[k];
+        dpi_[k] += cpi_[k];
+        ub_[k].AddCorrection(cu_[k]);
+      }
+    }
+  }
+
+  // The stationarity rows of the linearised KKT system at the current step, into gx_, gu_ (the
+  // right-hand side of a correction); returns their infinity norm.
+  double StepStationarityResidual(const Qp& qp) {
+    double norm = 0.0;
+    for (int k = 0; k <= N_; ++k) {
+      StateVector& g = gx_[k];
+      g.noalias() = qp.Q[k].lazyProduct(dx_[k]);
+      g += rx_[k];
+      if (k < N_) {
+        g.noalias() += qp.S[k].transpose().lazyProduct(du_[k]);
+        g += MulAT(qp, k, dpi_[k]);
+      }
+      if (k > 0) g -= dpi_[k - 1];
+      g.array() += xb_[k].dlam_u - xb_[k].dlam_l;
+      if (k == 0) g.array() *= 1.0 - fixed0_;
+      norm = std::max(norm, g.template lpNorm<Eigen::Infinity>());
+      if (k == N_) break;
+      InputVector& h = gu_[k];
+      h.noalias() = qp.S[k].lazyProduct(dx_[k]);
+      h.noalias() += qp.R[k].lazyProduct(du_[k]);
+      h += ru_[k] + MulBT(qp, k, dpi_[k]);
+      h.array() += ub_[k].dlam_u - ub_[k].dlam_l;
+      norm = std::max(norm, h.template lpNorm<Eigen::Infinity>());
+    }
+    return norm;
+  }
+
+  // Backward and forward sweep of the factorised Newton system: the step (dx, du, dpi) for the
+  // stationarity right-hand sides gx_, gu_ and, if with_dynamics_residual, the dynamics residuals e_
+  // (else zero).
+  void Sweep(const Qp& qp, bool with_dynamics_residual, std::vector<StateVector>* dx,
+             std::vector<InputVector>* du, std::vector<StateVector>* dpi) {
     p_[N_] = gx_[N_];
     for (int k = N_ - 1; k >= 0; --k) {
       StateVector pe = p_[k + 1];
-      pe.noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(e_[k]);
+      if (with_dynamics_residual)
+        pe.noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(e_[k]);
       const InputVector rbar = gu_[k] + MulBT(qp, k, pe);
       w_[k].noalias() = Linv_[k].lazyProduct(rbar);
       if (k > 0 || !x0_all_fixed_) {
@@ -734,24 +887,21 @@ class RiccatiIpmSolver {
       }
     }
     if (x0_all_fixed_) {
-      dx_[0].setZero();
+      (*dx)[0].setZero();
     } else {
       StateVector rhs = -p_[0];
       rhs.array() *= 1.0 - fixed0_;
       llt0_.solveInPlace(rhs);
-      dx_[0] = rhs;
+      (*dx)[0] = rhs;
     }
     for (int k = 0; k < N_; ++k) {
       InputVector v = w_[k];
-      v.noalias() += LsT_[k].template topRows<NX>().transpose().lazyProduct(dx_[k]);
-      du_[k].noalias() = -(Linv_[k].transpose().lazyProduct(v));
-      dx_[k + 1] = MulA(qp, k, dx_[k]) + MulB(qp, k, du_[k]) + e_[k];
-      dpi_[k] = p_[k + 1];
-      dpi_[k].noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(dx_[k + 1]);
-    }
-    for (int k = 0; k <= N_; ++k) {
-      xb_[k].RecoverSteps(dx_[k]);
-      if (k < N_) ub_[k].RecoverSteps(du_[k]);
+      v.noalias() += LsT_[k].template topRows<NX>().transpose().lazyProduct((*dx)[k]);
+      (*du)[k].noalias() = -(Linv_[k].transpose().lazyProduct(v));
+      (*dx)[k + 1] = MulA(qp, k, (*dx)[k]) + MulB(qp, k, (*du)[k]);
+      if (with_dynamics_residual) (*dx)[k + 1] += e_[k];
+      (*dpi)[k] = p_[k + 1];
+      (*dpi)[k].noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct((*dx)[k + 1]);
     }
   }
 
@@ -802,6 +952,8 @@ class RiccatiIpmSolver {
   std::vector<UBlock> ub_;
   std::vector<StateVector> x_, rx_, gx_, dx_, pi_, dpi_, e_;
   std::vector<InputVector> u_, ru_, gu_, du_;
+  std::vector<StateVector> cx_, cpi_;  // Correction of the step in RefineStep.
+  std::vector<InputVector> cu_;
   double res_stat_ = 0.0, res_eq_ = 0.0, res_ineq_ = 0.0, mu_ = 0.0;
 
   // Riccati factorisation (padded to NXP, padding zero): P_k, p_k, L^{-1} of Rbar_k = L L',

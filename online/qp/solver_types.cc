@@ -42,6 +42,9 @@ bool SolverOptions::IsValid(std::string* why) const {
   if (!positive(initial_slack)) return fail("initial_slack must be positive and finite");
   if (!positive(warm_start_min_slack) || !positive(warm_start_min_multiplier))
     return fail("warm_start_min_slack and warm_start_min_multiplier must be positive and finite");
+  if (refinement_steps < 0) return fail("refinement_steps must be >= 0");
+  if (!(refinement_below_mu >= 0.0) || std::isnan(refinement_below_mu))
+    return fail("refinement_below_mu must be >= 0");
   if (!(fraction_to_boundary > 0.0 && fraction_to_boundary < 1.0))
     return fail("fraction_to_boundary must be in (0, 1)");
   if (!(min_step > 0.0 && min_step < 1.0)) return fail("min_step must be in (0, 1)");

@@ -52,6 +52,16 @@ struct SolverOptions {
   double warm_start_min_slack = 1e-2;
   double warm_start_min_multiplier = 1e-2;
   WarmStart warm_start = WarmStart::kCold;
+  // Iterative refinement: once mu < refinement_below_mu, each step gets up to this many correction
+  // sweeps with the same factorisation, until its stationarity residual is below tol_stationarity / 10;
+  // if that fails, the step is recomputed with the stable factorisation. At small mu the barrier terms
+  // lam / t (about lam^2 / mu) amplify the factorisation's rounding error into the step's stationarity
+  // rows; without refinement the stationarity residual grows as mu falls (docs/qp.md).
+  int refinement_steps = 2;
+  double refinement_below_mu = 1e-6;
+  // Factorise every iteration in the stable (Joseph) form (about twice the flops), not only where
+  // the fast recursion breaks down.
+  bool stable_factorization = false;
   double fraction_to_boundary = 0.995;  // tau in alpha = min(1, tau * alpha_max).
   double min_step = 1e-10;
   // Use the identity blocks of the axis dynamics A = [[I, a I, 0], [0, I, 0], [dense]],
@@ -93,6 +103,9 @@ struct SolverSummary {
   int num_bounds = 0;             // Finite bounds treated by the interior-point method.
   int num_structured_stages = 0;  // Stages whose dynamics used the axis-structure kernels.
   bool x0_eliminated = false;     // Every component of x_0 fixed by equal bounds.
+  // Iterations whose fast Riccati recursion lost positive definiteness and were factorised in the
+  // stable form instead (tiny mu; see RiccatiIpmSolver::FactorizeStable).
+  int stable_factorizations = 0;
   std::vector<IterationStats> iteration_stats;  // Capacity reserved at setup.
 
   // "status=solved iterations=11 objective=... res=(...) mu=... time_ms=..."

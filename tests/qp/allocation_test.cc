@@ -31,9 +31,8 @@ TEST(AllocationGuard, CountsNewMallocAndEigen) {
 }
 
 template <int NX>
-void ExpectNoAllocation(WarmStart mode) {
+void ExpectNoAllocation(WarmStart mode, SolverOptions options = SolverOptions()) {
   const OcpQp<NX, 8> qp = MakeStandardProblem<NX>();
-  SolverOptions options;
   options.warm_start = mode;
   RiccatiIpmSolver<NX, 8> solver(qp.N, options);
   OcpQpSolution<NX, 8> solution(qp.N);
@@ -54,6 +53,17 @@ TEST(RiccatiIpmSolver, SolveDoesNotAllocate) {
   ExpectNoAllocation<16>(WarmStart::kPrimalDual);
   ExpectNoAllocation<22>(WarmStart::kCold);
   ExpectNoAllocation<22>(WarmStart::kPrimalDual);
+}
+
+TEST(RiccatiIpmSolver, RefinementAndStableFactorizationDoNotAllocate) {
+  SolverOptions tight;  // Small mu: the iterative refinement runs.
+  tight.tol_complementarity = 1e-12;
+  tight.tol_stationarity = 1e-9;
+  ExpectNoAllocation<16>(WarmStart::kCold, tight);
+  ExpectNoAllocation<22>(WarmStart::kCold, tight);
+  SolverOptions stable = tight;
+  stable.stable_factorization = true;
+  ExpectNoAllocation<22>(WarmStart::kCold, stable);
 }
 
 TEST(RiccatiIpmSolver, FailingSolveDoesNotAllocate) {

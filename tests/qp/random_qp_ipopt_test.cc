@@ -24,12 +24,17 @@ void CheckRandomQps(bool axis_dynamics, int horizon, int count, unsigned seed) {
   config.horizon = horizon;
   config.axis_dynamics = axis_dynamics;
   RiccatiIpmSolver<NX, NU> solver(horizon, TightOptions());
+  SolverOptions stable_options = TightOptions();
+  stable_options.stable_factorization = true;
+  RiccatiIpmSolver<NX, NU> stable(horizon, stable_options);
   for (int i = 0; i < count; ++i) {
     config.fix_x0 = i % 3 != 2;  // Every third problem with a free, bounded x_0.
     const OcpQp<NX, NU> qp = testing::RandomGaussNewtonQp<NX, NU>(config, &rng);
     OcpQpSolution<NX, NU> ours(horizon);
     ASSERT_EQ(solver.Solve(qp, &ours), SolverStatus::kSolved) << i << "\n" << solver.summary().FullReport();
-    if (axis_dynamics && NX >= 2 * NU) EXPECT_EQ(solver.summary().num_structured_stages, horizon);
+    if (axis_dynamics && NX >= 2 * NU) {
+      EXPECT_EQ(solver.summary().num_structured_stages, horizon);
+    }
     const testing::IpoptResult ipopt = testing::SolveWithIpopt(testing::ToSparseQp(qp));
     ASSERT_TRUE(ipopt.solved) << i << " Ipopt status " << ipopt.ipopt_status;
     OcpQpSolution<NX, NU> reference(horizon);
@@ -44,20 +49,21 @@ void CheckRandomQps(bool axis_dynamics, int horizon, int count, unsigned seed) {
                 ((qp.x_upper[k] - reference.x[k]).array() < 1e-7).count();
     }
     EXPECT_GT(active, 0) << i;
+    // The stable (Joseph-form) factorisation on every iteration reaches the same solution.
+    OcpQpSolution<NX, NU> stable_solution(horizon);
+    ASSERT_EQ(stable.Solve(qp, &stable_solution), SolverStatus::kSolved) << i << "\n"
+                                                                      << stable.summary().FullReport();
+    EXPECT_EQ(stable.summary().stable_factorizations, stable.summary().iterations) << i;
+    EXPECT_LE(testing::MaxRelativePrimalError(stable_solution, reference), kReferenceTolerance) << i;
   }
 }
 
 TEST(RandomQpVsIpopt, AxisDynamics16x8) { CheckRandomQps<16, 8>(true, 30, 4, 101); }
-// KNOWN FAILURES, disabled (gtest reports them as disabled on every run; issue 5 stays open): on these
-// problems the stationarity residual grows from ~1e-8 to ~2e-7 once mu < 1e-8 (the barrier terms of
-// active bounds, ~1e10, amplify the rounding error of the Riccati step), so the solver never meets
-// stationarity 1e-7 and complementarity 1e-9 together and ends with factorization_failed. The fix is
-// iterative refinement of the Newton step; see docs/qp.md "Known limitations".
-TEST(RandomQpVsIpopt, DISABLED_AxisDynamicsWithDenseRows22x8) { CheckRandomQps<22, 8>(true, 30, 4, 202); }
-TEST(RandomQpVsIpopt, DISABLED_DenseDynamics22x8) { CheckRandomQps<22, 8>(false, 20, 3, 303); }
-TEST(RandomQpVsIpopt, DISABLED_SmallAxis4x2) { CheckRandomQps<4, 2>(true, 40, 6, 404); }
+TEST(RandomQpVsIpopt, AxisDynamicsWithDenseRows22x8) { CheckRandomQps<22, 8>(true, 30, 4, 202); }
+TEST(RandomQpVsIpopt, DenseDynamics22x8) { CheckRandomQps<22, 8>(false, 20, 3, 303); }
+TEST(RandomQpVsIpopt, SmallAxis4x2) { CheckRandomQps<4, 2>(true, 40, 6, 404); }
 TEST(RandomQpVsIpopt, SmallDense3x2) { CheckRandomQps<3, 2>(false, 25, 6, 505); }
-TEST(RandomQpVsIpopt, DISABLED_LongHorizon) { CheckRandomQps<4, 2>(true, 400, 2, 606); }
+TEST(RandomQpVsIpopt, LongHorizon) { CheckRandomQps<4, 2>(true, 400, 2, 606); }
 
 }  // namespace
 }  // namespace cms::qp

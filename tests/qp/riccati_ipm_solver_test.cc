@@ -174,8 +174,9 @@ TEST(RiccatiIpmSolver, DegenerateBoundsWithZeroMultiplier) {
   p.expected.u[3](0) = -0.25;
   const OcpQpSolution<3, 2> s = SolveOrFail(p.qp);
   // Without strict complementarity the primal error of an interior point (ours and Ipopt's) is about
-  // sqrt(mu) = 3e-5 at mu = 1e-9.
-  constexpr double kDegenerateTolerance = 1e-4;
+  // sqrt(mu), not mu: measured 1.6e-6 from the exact solution at TightOptions' mu <= 1e-12, and 4.7e-6
+  // from Ipopt's (whose own error dominates). Hence a named looser bound for this case.
+  constexpr double kDegenerateTolerance = 1e-5;
   EXPECT_LE(MaxRelativePrimalError(s, p.expected), kDegenerateTolerance);
   ExpectMatchesIpopt(p.qp, TightOptions(), kDegenerateTolerance);
 }
@@ -236,14 +237,12 @@ TEST(RiccatiIpmSolver, IllConditionedHessian) {
 }
 
 TEST(RiccatiIpmSolver, StandardProblemsMatchIpopt) {
-  // The rail position at the horizon end has curvature 2 * 0.03^2 (Table III): residuals at the
-  // attainable accuracy move it by a few 1e-6 relative (measured 1.7e-6 and 2.6e-6). Named looser
-  // tolerance for that weakly determined direction; the objective is still checked to 1e-6.
-  constexpr double kWeakDirectionTolerance = 1e-5;
+  // The rail position at the horizon end has curvature 2 * 0.03^2 (Table III): a stationarity
+  // residual r moves it by about r / 2e-3, hence the tighter tol_stationarity.
   SolverOptions options = TightOptions();
   options.tol_stationarity = 1e-9;
-  ExpectMatchesIpopt(MakeStandardProblem<16>(), options, kWeakDirectionTolerance);
-  ExpectMatchesIpopt(MakeStandardProblem<22>(), options, kWeakDirectionTolerance);
+  ExpectMatchesIpopt(MakeStandardProblem<16>(), options, kReferenceTolerance);
+  ExpectMatchesIpopt(MakeStandardProblem<22>(), options, kReferenceTolerance);
 }
 
 TEST(RiccatiIpmSolver, DefaultTolerancesOnStandardProblems) {

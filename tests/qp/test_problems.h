@@ -11,15 +11,15 @@
 
 namespace cms::qp::testing {
 
-// The tight tolerances of the reference comparisons. Attainable on the enabled test problems: the
-// stationarity residual stalls at 1e-9..1e-7 from rounding when gradients are O(100) and mu < 1e-9
-// (barrier terms 1e9 amplify the rounding error of the step); mu <= 1e-9 is the compromise; see
-// docs/qp.md "Known limitations".
+// The tight tolerances of the reference comparisons. mu <= 1e-12: at a degenerate bound (active with
+// a zero multiplier) an interior point's primal error is about sqrt(mu), so 1e-6 relative agreement
+// needs mu ~ 1e-12; the iterative refinement and the stable factorisation fallback keep the
+// stationarity residual at rounding level there (docs/qp.md, "Accuracy at small mu").
 inline SolverOptions TightOptions() {
   SolverOptions o;
   o.tol_stationarity = 1e-7;
   o.tol_equality = o.tol_inequality = 1e-10;
-  o.tol_complementarity = 1e-9;
+  o.tol_complementarity = 1e-12;
   o.max_iterations = 100;
   return o;
 }
