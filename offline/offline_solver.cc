@@ -506,8 +506,9 @@ OfflineSolution SolveOffline(const CmsParameters& params, const Recording& recor
   ipopt->SetIntegerValue("mumps_mem_percent", 10);
   // Ipopt refines every solve at least once by default. MUMPS's first solve already meets Ipopt's
   // residual test here (ratio ~1e-15 against residual_ratio_max 1e-10), and Ipopt still refines
-  // whenever it does not: no refinement on demand only saves a back-solve per right-hand side
-  // (3-4 an iteration; 12 % of the 332 s SM solve, same iterates; docs/offline.md).
+  // whenever it does not: refinement on demand only saves a back-solve per right-hand side (3-4 an
+  // iteration; 12 % of the crossfaded 332 s SM solve with the same 36 iterations). The rounding
+  // differences can change a long Gauss-Newton tail (butt-joined 332 s: 131 instead of 111; docs/offline.md).
   ipopt->SetIntegerValue("min_refinement_steps", 0);
   ipopt->SetNumericValue("tol", options.tol);
   ipopt->SetIntegerValue("max_iter", options.max_iter);
