@@ -237,6 +237,7 @@ class RiccatiIpmSolver {
     dpi_.resize(N_);
     P_.assign(N_ + 1, PaddedMatrix::Zero());
     p_.resize(N_ + 1);
+    Pe_.resize(N_);
     LsT_.assign(N_, PaddedGain::Zero());
     ST_.assign(N_, PaddedGain::Zero());
     AwT_.assign(N_, Eigen::Matrix<double, NXP, NWS>::Zero());
@@ -359,7 +360,7 @@ class RiccatiIpmSolver {
       // Predictor (affine scaling) step.
       for (auto& b : xb_) b.PredictorRhs();
       for (auto& b : ub_) b.PredictorRhs();
-      SolveNewton(qp);
+      SolveNewton(qp, /*with_multiplier_step=*/false);  // Only its bound steps are used.
       const double alpha_aff = MaxStep(1.0);
       double mu_aff = 0.0;
       for (const auto& b : xb_) mu_aff += b.ComplementarityAfter(alpha_aff);
@@ -373,7 +374,7 @@ class RiccatiIpmSolver {
       const double target = std::max(sigma * mu_, kTargetFloorFraction * options_.tol_complementarity);
       for (auto& b : xb_) b.CorrectorRhs(target);
       for (auto& b : ub_) b.CorrectorRhs(target);
-      SolveNewton(qp);
+      SolveNewton(qp, true);
       if (mu_ < options_.refinement_below_mu && !RefineStep(qp) && !stable) {
         // Refinement did not converge: the fast factorisation is too far off. Redo the corrector
         // with the stable one (same right-hand side).
@@ -382,7 +383,7 @@ class RiccatiIpmSolver {
           status = SolverStatus::kFactorizationFailed;
           break;
         }
-        SolveNewton(qp);
+        SolveNewton(qp, true);
         RefineStep(qp);
       }
       const double alpha = std::min(1.0, options_.fraction_to_boundary * MaxStep(1.0 / options_.fraction_to_boundary));
@@ -679,6 +680,7 @@ class RiccatiIpmSolver {
   // left operands of the products column-major with NXP rows (A_w', S', Ls'), so that Eigen's
   // fixed-size kernels vectorise fully (22 rows would get 2-wide packets).
   bool Factorize(const Qp& qp) {
+    pe_valid_ = false;
     P_[N_].template topLeftCorner<NX, NX>() = qp.Q[N_];
     P_[N_].diagonal().template head<NX>() += xb_[N_].diag.matrix();
     for (int k = N_ - 1; k >= 0; --k) {
@@ -750,6 +752,7 @@ class RiccatiIpmSolver {
   // a sum of positive semi-definite terms instead of a difference, so rounding cannot make P_k
   // indefinite. About twice the flops of Factorize(); used only where that one broke down.
   bool FactorizeStable(const Qp& qp) {
+    pe_valid_ = false;
     P_[N_].setZero();
     P_[N_].template topLeftCorner<NX, NX>() = qp.Q[N_];
     P_[N_].diagonal().template head<NX>() += xb_[N_].diag.matrix();
@@ -805,12 +808,12 @@ class RiccatiIpmSolver {
 
   // Solves the Newton system for the current right-hand side (reduced gradient from the bounds'
   // rc_*), then recovers the bound steps.
-  void SolveNewton(const Qp& qp) {
+  void SolveNewton(const Qp& qp, bool with_multiplier_step) {
     for (int k = 0; k <= N_; ++k) {
       gx_[k] = rx_[k] + xb_[k].Gradient().matrix();
       if (k < N_) gu_[k] = ru_[k] + ub_[k].Gradient().matrix();
     }
-    Sweep(qp, /*with_dynamics_residual=*/true, &dx_, &du_, &dpi_);
+    Sweep(qp, /*with_dynamics_residual=*/true, &dx_, &du_, with_multiplier_step ? &dpi_ : nullptr);
     for (int k = 0; k <= N_; ++k) {
       xb_[k].RecoverSteps(dx_[k]);
       if (k < N_) ub_[k].RecoverSteps(du_[k]);
@@ -871,14 +874,17 @@ class RiccatiIpmSolver {
 
   // Backward and forward sweep of the factorised Newton system: the step (dx, du, dpi) for the
   // stationarity right-hand sides gx_, gu_ and, if with_dynamics_residual, the dynamics residuals e_
-  // (else zero).
+  // (else zero). dpi == nullptr: no multiplier step (the predictor needs only dx, du). The products
+  // P_{k+1} e_k are formed once per factorisation and kept for the next sweep.
   void Sweep(const Qp& qp, bool with_dynamics_residual, std::vector<StateVector>* dx,
              std::vector<InputVector>* du, std::vector<StateVector>* dpi) {
     p_[N_] = gx_[N_];
     for (int k = N_ - 1; k >= 0; --k) {
       StateVector pe = p_[k + 1];
-      if (with_dynamics_residual)
-        pe.noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(e_[k]);
+      if (with_dynamics_residual) {
+        if (!pe_valid_) Pe_[k].noalias() = P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct(e_[k]);
+        pe += Pe_[k];
+      }
       const InputVector rbar = gu_[k] + MulBT(qp, k, pe);
       w_[k].noalias() = Linv_[k].lazyProduct(rbar);
       if (k > 0 || !x0_all_fixed_) {
@@ -886,6 +892,7 @@ class RiccatiIpmSolver {
         p_[k].noalias() -= LsT_[k].template topRows<NX>().lazyProduct(w_[k]);
       }
     }
+    if (with_dynamics_residual) pe_valid_ = true;
     if (x0_all_fixed_) {
       (*dx)[0].setZero();
     } else {
@@ -900,8 +907,10 @@ class RiccatiIpmSolver {
       (*du)[k].noalias() = -(Linv_[k].transpose().lazyProduct(v));
       (*dx)[k + 1] = MulA(qp, k, (*dx)[k]) + MulB(qp, k, (*du)[k]);
       if (with_dynamics_residual) (*dx)[k + 1] += e_[k];
-      (*dpi)[k] = p_[k + 1];
-      (*dpi)[k].noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct((*dx)[k + 1]);
+      if (dpi != nullptr) {
+        (*dpi)[k] = p_[k + 1];
+        (*dpi)[k].noalias() += P_[k + 1].template topLeftCorner<NX, NX>().lazyProduct((*dx)[k + 1]);
+      }
     }
   }
 
@@ -960,6 +969,8 @@ class RiccatiIpmSolver {
   // LsT_k = Sbar_k' L^{-T}, w_k = L^{-1} rbar_k.
   std::vector<PaddedMatrix> P_;
   std::vector<StateVector> p_;
+  std::vector<StateVector> Pe_;  // P_{k+1} e_k of the current factorisation (valid if pe_valid_).
+  bool pe_valid_ = false;
   std::vector<PaddedGain> LsT_;
   std::vector<InputVector> w_;
   std::vector<InputMatrix> Linv_;
