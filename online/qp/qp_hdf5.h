@@ -49,47 +49,47 @@ OcpQpData LoadOcpQpData(const std::string& path, const std::string& group = "/",
 
 // ---- Conversions between fixed-size and run-time-sized QPs -------------------------------------
 
+namespace internal {
+// Stage vectors v[k] (n entries each) as the rows of one matrix, the file layout.
+template <typename Vectors>
+Eigen::MatrixXd StackRows(const Vectors& v, int n) {
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(v.size()), n);
+  for (std::size_t k = 0; k < v.size(); ++k) m.row(static_cast<Eigen::Index>(k)) = v[k].transpose();
+  return m;
+}
+}  // namespace internal
+
 template <int NX, int NU>
 OcpQpData ToData(const OcpQp<NX, NU>& qp) {
   OcpQpData d;
   d.N = qp.N;
   d.nx = NX;
   d.nu = NU;
-  auto rows = [](const auto& v, int n) {
-    Eigen::MatrixXd m(static_cast<Eigen::Index>(v.size()), n);
-    for (std::size_t k = 0; k < v.size(); ++k) m.row(static_cast<Eigen::Index>(k)) = v[k].transpose();
-    return m;
-  };
   d.Q.assign(qp.Q.begin(), qp.Q.end());
   d.S.assign(qp.S.begin(), qp.S.end());
   d.R.assign(qp.R.begin(), qp.R.end());
   d.A.assign(qp.A.begin(), qp.A.end());
   d.B.assign(qp.B.begin(), qp.B.end());
-  d.q = rows(qp.q, NX);
-  d.r = rows(qp.r, NU);
-  d.b = rows(qp.b, NX);
-  d.x_lower = rows(qp.x_lower, NX);
-  d.x_upper = rows(qp.x_upper, NX);
-  d.u_lower = rows(qp.u_lower, NU);
-  d.u_upper = rows(qp.u_upper, NU);
+  d.q = internal::StackRows(qp.q, NX);
+  d.r = internal::StackRows(qp.r, NU);
+  d.b = internal::StackRows(qp.b, NX);
+  d.x_lower = internal::StackRows(qp.x_lower, NX);
+  d.x_upper = internal::StackRows(qp.x_upper, NX);
+  d.u_lower = internal::StackRows(qp.u_lower, NU);
+  d.u_upper = internal::StackRows(qp.u_upper, NU);
   return d;
 }
 
 template <int NX, int NU>
 OcpQpSolutionData ToData(const OcpQpSolution<NX, NU>& s, const std::string& status = "") {
-  auto rows = [](const auto& v, int n) {
-    Eigen::MatrixXd m(static_cast<Eigen::Index>(v.size()), n);
-    for (std::size_t k = 0; k < v.size(); ++k) m.row(static_cast<Eigen::Index>(k)) = v[k].transpose();
-    return m;
-  };
   OcpQpSolutionData d;
-  d.x = rows(s.x, NX);
-  d.u = rows(s.u, NU);
-  d.pi = rows(s.pi, NX);
-  d.lam_x_lower = rows(s.lam_x_lower, NX);
-  d.lam_x_upper = rows(s.lam_x_upper, NX);
-  d.lam_u_lower = rows(s.lam_u_lower, NU);
-  d.lam_u_upper = rows(s.lam_u_upper, NU);
+  d.x = internal::StackRows(s.x, NX);
+  d.u = internal::StackRows(s.u, NU);
+  d.pi = internal::StackRows(s.pi, NX);
+  d.lam_x_lower = internal::StackRows(s.lam_x_lower, NX);
+  d.lam_x_upper = internal::StackRows(s.lam_x_upper, NX);
+  d.lam_u_lower = internal::StackRows(s.lam_u_lower, NU);
+  d.lam_u_upper = internal::StackRows(s.lam_u_upper, NU);
   d.status = status;
   return d;
 }
