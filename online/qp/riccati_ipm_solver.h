@@ -28,6 +28,8 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "online/qp/ocp_qp.h"
@@ -48,6 +50,7 @@ struct BoundBlock {
   Vec t_l, t_u;              // Slacks z - lower, upper - z (> 0).
   Vec lam_l, lam_u;          // Multipliers (> 0).
   Vec inv_t_l, inv_t_u;
+  Vec inv_lam_l, inv_lam_u;
   Vec res_l, res_u;          // Primal residuals z - lower - t_l, upper - z - t_u.
   Vec rc_l, rc_u;            // Complementarity right-hand side of the current phase.
   Vec dt_l, dt_u, dlam_l, dlam_u;
@@ -105,9 +108,15 @@ struct BoundBlock {
   double MaxMultiplier() const { return std::max(lam_l.maxCoeff(), lam_u.maxCoeff()); }
   bool Finite() const { return t_l.allFinite() && t_u.allFinite() && lam_l.allFinite() && lam_u.allFinite(); }
 
+  // The inverses of the slacks and multipliers from one division per bound, 1 / (t lam). Masked
+  // components (t = 1, lam = 0) get 1 / t = 0 and 1 / lam = 1, harmless: their steps are zero.
   void Barrier() {
-    inv_t_l = 1.0 / t_l;
-    inv_t_u = 1.0 / t_u;
+    const Vec inv_l = 1.0 / (has_lower > 0.0).select(t_l * lam_l, 1.0);
+    const Vec inv_u = 1.0 / (has_upper > 0.0).select(t_u * lam_u, 1.0);
+    inv_t_l = lam_l * inv_l;
+    inv_t_u = lam_u * inv_u;
+    inv_lam_l = t_l * inv_l;
+    inv_lam_u = t_u * inv_u;
     diag = lam_l * inv_t_l + lam_u * inv_t_u;
   }
   void PredictorRhs() {
@@ -130,14 +139,12 @@ struct BoundBlock {
     dlam_l = -(rc_l + lam_l * dt_l) * inv_t_l;
     dlam_u = -(rc_u + lam_u * dt_u) * inv_t_u;
   }
-  // Largest alpha <= alpha_max keeping slacks and multipliers nonnegative.
-  double MaxStep(double alpha_max) const {
-    const double big = alpha_max;
-    double a = (dt_l < 0.0).select(-t_l / dt_l, big).minCoeff();
-    a = std::min(a, (dt_u < 0.0).select(-t_u / dt_u, big).minCoeff());
-    a = std::min(a, (dlam_l < 0.0).select(-lam_l / dlam_l, big).minCoeff());
-    a = std::min(a, (dlam_u < 0.0).select(-lam_u / dlam_u, big).minCoeff());
-    return std::min(a, alpha_max);
+  // The largest relative decrease -dv / v over the slacks and multipliers v (<= 0 if none
+  // decreases): the step length to the boundary is its inverse. Products with the inverses of
+  // Barrier() instead of divisions; masked components have zero steps and contribute 0.
+  double MaxDecreaseRate() const {
+    return std::max(std::max((-dt_l * inv_t_l).maxCoeff(), (-dt_u * inv_t_u).maxCoeff()),
+                    std::max((-dlam_l * inv_lam_l).maxCoeff(), (-dlam_u * inv_lam_u).maxCoeff()));
   }
   // Adds the bound steps that a correction dz of the primal step implies (zero slack and
   // complementarity right-hand sides; see RiccatiIpmSolver::RefineStep).
@@ -240,6 +247,8 @@ class RiccatiIpmSolver {
     Pe_.resize(N_);
     LsT_.assign(N_, PaddedGain::Zero());
     ST_.assign(N_, PaddedGain::Zero());
+    Aw_.assign(N_, Eigen::Matrix<double, NWS, NX>::Zero());
+    Bw_.assign(N_, Eigen::Matrix<double, NWS, NU>::Zero());
     AwT_.assign(N_, Eigen::Matrix<double, NXP, NWS>::Zero());
     BwT_.assign(N_, Eigen::Matrix<double, NU, NWS>::Zero());
     w_.resize(N_);
@@ -471,8 +480,10 @@ class RiccatiIpmSolver {
       ST_[k].template topRows<NX>() = qp.S[k].transpose();
       if constexpr (NW > 0) {
         if (axis_[k].on) {
-          AwT_[k].template topRows<NX>() = qp.A[k].template bottomRows<NW>().transpose();
-          BwT_[k] = qp.B[k].template bottomRows<NW>().transpose();
+          Aw_[k] = qp.A[k].template bottomRows<NW>();
+          Bw_[k] = qp.B[k].template bottomRows<NW>();
+          AwT_[k].template topRows<NX>() = Aw_[k].transpose();
+          BwT_[k] = Bw_[k].transpose();
         }
       }
     }
@@ -539,7 +550,7 @@ class RiccatiIpmSolver {
         StateVector y;
         y.template head<NA>() = x.template head<NA>() + s.a * x.template segment<NA>(NA);
         y.template segment<NA>(NA) = x.template segment<NA>(NA);
-        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.A[k].template bottomRows<NW>().lazyProduct(x);
+        if constexpr (NW > 0) y.template tail<NW>().noalias() = Aw_[k].lazyProduct(x);
         return y;
       }
     }
@@ -552,7 +563,7 @@ class RiccatiIpmSolver {
         StateVector y;
         y.template head<NA>() = s.c * u;
         y.template segment<NA>(NA) = s.d * u;
-        if constexpr (NW > 0) y.template tail<NW>().noalias() = qp.B[k].template bottomRows<NW>().lazyProduct(u);
+        if constexpr (NW > 0) y.template tail<NW>().noalias() = Bw_[k].lazyProduct(u);
         return y;
       }
     }
@@ -564,7 +575,7 @@ class RiccatiIpmSolver {
       if (s.on) {
         StateVector y;
         if constexpr (NW > 0)
-          y.noalias() = qp.A[k].template bottomRows<NW>().transpose().lazyProduct(v.template tail<NW>());
+          y.noalias() = AwT_[k].template topRows<NX>().lazyProduct(v.template tail<NW>());
         else
           y.setZero();
         y.template head<NA>() += v.template head<NA>();
@@ -580,7 +591,7 @@ class RiccatiIpmSolver {
       if (s.on) {
         InputVector y = s.c * v.template head<NA>() + s.d * v.template segment<NA>(NA);
         if constexpr (NW > 0)
-          y.noalias() += qp.B[k].template bottomRows<NW>().transpose().lazyProduct(v.template tail<NW>());
+          y.noalias() += BwT_[k].lazyProduct(v.template tail<NW>());
         return y;
       }
     }
@@ -596,13 +607,13 @@ class RiccatiIpmSolver {
       rx.noalias() = qp.Q[k].lazyProduct(x_[k]);
       rx += qp.q[k];
       if (k < N_) {
-        rx.noalias() += qp.S[k].transpose().lazyProduct(u_[k]);
+        rx.noalias() += ST_[k].template topRows<NX>().lazyProduct(u_[k]);
         rx += MulAT(qp, k, pi_[k]);
       }
       if (k > 0) rx -= pi_[k - 1];
       rx.array() += xb_[k].lam_u - xb_[k].lam_l;
       if (k == 0) rx.array() *= 1.0 - fixed0_;  // Eliminated components have no stationarity.
-      stat = std::max(stat, rx.template lpNorm<Eigen::Infinity>());
+      stat = MaxNan(stat, InfNorm(rx));
       xb_[k].Residuals(x_[k]);
       ineq = std::max(ineq, xb_[k].MaxAbsResidual());
       comp += xb_[k].Complementarity();
@@ -612,9 +623,9 @@ class RiccatiIpmSolver {
       ru.noalias() += qp.R[k].lazyProduct(u_[k]);
       ru += qp.r[k] + MulBT(qp, k, pi_[k]);
       ru.array() += ub_[k].lam_u - ub_[k].lam_l;
-      stat = std::max(stat, ru.template lpNorm<Eigen::Infinity>());
+      stat = MaxNan(stat, InfNorm(ru));
       e_[k] = MulA(qp, k, x_[k]) + MulB(qp, k, u_[k]) + qp.b[k] - x_[k + 1];
-      eq = std::max(eq, e_[k].template lpNorm<Eigen::Infinity>());
+      eq = MaxNan(eq, InfNorm(e_[k]));
       ub_[k].Residuals(u_[k]);
       ineq = std::max(ineq, ub_[k].MaxAbsResidual());
       comp += ub_[k].Complementarity();
@@ -623,15 +634,17 @@ class RiccatiIpmSolver {
     res_eq_ = eq;
     res_ineq_ = ineq;
     mu_ = num_bounds_ > 0 ? comp / num_bounds_ : 0.0;
-    // NaN in an iterate shows up in the norms only if lpNorm propagates it; make sure it does.
+    // A NaN in x, u or pi reaches rx, ru or e (every product term is formed, 0 * NaN = NaN) and
+    // the norms above propagate it; NaN or inf in t or lam reaches comp.
     if (!std::isfinite(comp)) mu_ = std::numeric_limits<double>::quiet_NaN();
-    for (int k = 0; k <= N_; ++k) {
-      if (!x_[k].allFinite() || (k < N_ && (!u_[k].allFinite() || !pi_[k].allFinite()))) {
-        res_stat_ = std::numeric_limits<double>::quiet_NaN();
-        break;
-      }
-    }
   }
+
+  // Infinity norm and maximum that propagate NaN (lpNorm and std::max may drop it).
+  template <typename V>
+  static double InfNorm(const V& v) {
+    return v.cwiseAbs().template maxCoeff<Eigen::PropagateNaN>();
+  }
+  static double MaxNan(double a, double b) { return (b > a || b != b) ? b : a; }
 
   double MaxMultiplier() const {
     double m = 0.0;
@@ -687,27 +700,21 @@ class RiccatiIpmSolver {
       const PaddedMatrix& P = P_[k + 1];
       const StateMatrix& A = qp.A[k];
       const InputGain& B = qp.B[k];
-      bool done = false;
+      bool structured = false;
       if constexpr (kStructurable) {
         const internal::AxisDynamics& s = axis_[k];
         if (s.on) {
           // M = P A: columns of P combined by the identity blocks, plus the dense rows A_w.
           if constexpr (NW > 0)
-            M_.template leftCols<NX>().noalias() = P.template middleCols<NW>(2 * NA).lazyProduct(A.template bottomRows<NW>());
+            M_.template leftCols<NX>().noalias() = P.template middleCols<NW>(2 * NA).lazyProduct(Aw_[k]);
           else
             M_.template leftCols<NX>().setZero();
           M_.template leftCols<NA>() += P.template leftCols<NA>();
           M_.template middleCols<NA>(NA) += s.a * P.template leftCols<NA>() + P.template middleCols<NA>(NA);
-          // G = A' M.
-          if constexpr (NW > 0)
-            G_.noalias() = AwT_[k].lazyProduct(M_.template middleRows<NW>(2 * NA));
-          else
-            G_.setZero();
-          G_.template topRows<NA>() += M_.template topRows<NA>();
-          G_.template middleRows<NA>(NA) += s.a * M_.template topRows<NA>() + M_.template middleRows<NA>(NA);
+          // G = A' M is formed below, in the lower panels of P_k only.
           // PB = P B, Rbar = B' P B, SbarT = S' + A' P B.
           PB_ = s.c * P.template leftCols<NA>() + s.d * P.template middleCols<NA>(NA);
-          if constexpr (NW > 0) PB_.noalias() += P.template middleCols<NW>(2 * NA).lazyProduct(B.template bottomRows<NW>());
+          if constexpr (NW > 0) PB_.noalias() += P.template middleCols<NW>(2 * NA).lazyProduct(Bw_[k]);
           Rbar_ = s.c * PB_.template topRows<NA>() + s.d * PB_.template middleRows<NA>(NA);
           SbarT_ = ST_[k];
           if constexpr (NW > 0) {
@@ -716,10 +723,10 @@ class RiccatiIpmSolver {
           }
           SbarT_.template topRows<NA>() += PB_.template topRows<NA>();
           SbarT_.template middleRows<NA>(NA) += s.a * PB_.template topRows<NA>() + PB_.template middleRows<NA>(NA);
-          done = true;
+          structured = true;
         }
       }
-      if (!done) {
+      if (!structured) {
         M_.template leftCols<NX>().noalias() = P.template leftCols<NX>().lazyProduct(A);
         G_.template topLeftCorner<NX, NX>().noalias() = A.transpose().lazyProduct(M_.template topLeftCorner<NX, NX>());
         if constexpr (NXP > NX) {
@@ -736,14 +743,57 @@ class RiccatiIpmSolver {
       if (!internal::CholeskyInverse<NU>(Rbar_, &Linv_[k])) return false;
       LsT_[k].noalias() = SbarT_.lazyProduct(Linv_[k].transpose());
       if (k > 0 || !x0_all_fixed_) {
+        // P_k = Q + D + G - Ls'Ls. The symmetric products are formed in the lower panels only
+        // (panel j: tile rows j.. of tile column j) and the upper tiles are then mirrored.
         PaddedMatrix& Pk = P_[k];
-        Pk = G_;
+        const PaddedGain& LsT = LsT_[k];
+        ForEachPanel([&](auto panel) {
+          constexpr int j0 = decltype(panel)::value * kTile, rows = NXP - j0;
+          auto Pj = Pk.template block<rows, kTile>(j0, j0);
+          if (structured) {
+            if constexpr (NW > 0) {
+              Pj.noalias() = AwT_[k].template bottomRows<rows>().lazyProduct(M_.template block<NW, kTile>(2 * NA, j0));
+            } else {
+              Pj.setZero();
+            }
+          } else {
+            Pj = G_.template block<rows, kTile>(j0, j0);
+          }
+          Pj.noalias() -= LsT.template bottomRows<rows>().lazyProduct(LsT.template middleRows<kTile>(j0).transpose());
+        });
+        if constexpr (kStructurable) {
+          if (structured) {
+            // The identity blocks of A' (rows of the upper tiles are overwritten by the mirror).
+            const double a = axis_[k].a;
+            Pk.template topRows<NA>() += M_.template topRows<NA>();
+            Pk.template middleRows<NA>(NA) += a * M_.template topRows<NA>() + M_.template middleRows<NA>(NA);
+          }
+        }
+        MirrorLowerTiles(&Pk);
         Pk.template topLeftCorner<NX, NX>() += qp.Q[k];
         Pk.diagonal().template head<NX>() += xb_[k].diag.matrix();
-        Pk.noalias() -= LsT_[k].lazyProduct(LsT_[k].transpose());
       }
     }
     return FactorizeInitialState();
+  }
+
+  // Tiles of the symmetric products in Factorize(): one SIMD register of doubles where the padded size
+  // allows, else the whole matrix.
+  static constexpr int kTile = NXP % 8 == 0 ? 8 : NXP;
+  static constexpr int kTiles = NXP / kTile;
+  template <typename F>
+  static void ForEachPanel(F&& f) {
+    ForEachPanel(f, std::make_integer_sequence<int, kTiles>());
+  }
+  template <typename F, int... J>
+  static void ForEachPanel(F& f, std::integer_sequence<int, J...>) {
+    (f(std::integral_constant<int, J>()), ...);
+  }
+  // Copies the lower tiles of *P onto the upper ones.
+  static void MirrorLowerTiles(PaddedMatrix* P) {
+    for (int j = 0; j < kTiles; ++j)
+      for (int i = j + 1; i < kTiles; ++i)
+        P->template block<kTile, kTile>(j * kTile, i * kTile) = P->template block<kTile, kTile>(i * kTile, j * kTile).transpose();
   }
 
   // The same factorisation in the stable (Joseph) form, with dense kernels: with the gain
@@ -854,7 +904,7 @@ class RiccatiIpmSolver {
       g.noalias() = qp.Q[k].lazyProduct(dx_[k]);
       g += rx_[k];
       if (k < N_) {
-        g.noalias() += qp.S[k].transpose().lazyProduct(du_[k]);
+        g.noalias() += ST_[k].template topRows<NX>().lazyProduct(du_[k]);
         g += MulAT(qp, k, dpi_[k]);
       }
       if (k > 0) g -= dpi_[k - 1];
@@ -914,11 +964,12 @@ class RiccatiIpmSolver {
     }
   }
 
+  // Largest alpha <= alpha_max keeping slacks and multipliers nonnegative (up to rounding).
   double MaxStep(double alpha_max) const {
-    double a = alpha_max;
-    for (const auto& b : xb_) a = std::min(a, b.MaxStep(a));
-    for (const auto& b : ub_) a = std::min(a, b.MaxStep(a));
-    return a;
+    double rate = 0.0;
+    for (const auto& b : xb_) rate = std::max(rate, b.MaxDecreaseRate());
+    for (const auto& b : ub_) rate = std::max(rate, b.MaxDecreaseRate());
+    return rate * alpha_max > 1.0 ? 1.0 / rate : alpha_max;
   }
 
   void TakeStep(double alpha) {
@@ -976,8 +1027,11 @@ class RiccatiIpmSolver {
   std::vector<InputMatrix> Linv_;
   StateMatrix P0_;
   Eigen::LLT<StateMatrix> llt0_;
-  // Per-solve transposed copies: S_k' and, on structured stages, A_w' and B_w' (the dense rows).
+  // Per-solve copies: S_k' and, on structured stages, the dense rows A_w, B_w and their transposes
+  // (compact, so that the structured kernels never touch the rest of A_k and B_k).
   std::vector<PaddedGain> ST_;
+  std::vector<Eigen::Matrix<double, NWS, NX>> Aw_;
+  std::vector<Eigen::Matrix<double, NWS, NU>> Bw_;
   std::vector<Eigen::Matrix<double, NXP, NWS>> AwT_;
   std::vector<Eigen::Matrix<double, NU, NWS>> BwT_;
   // Scratch of one stage.
