@@ -700,29 +700,37 @@ class RiccatiIpmSolver {
       const PaddedMatrix& P = P_[k + 1];
       const StateMatrix& A = qp.A[k];
       const InputGain& B = qp.B[k];
+      // The small products are evaluated into locals (Mul()) and stored once: written straight into
+      // members or the heap, Eigen's lazy products reload their operands after every store, as they
+      // might alias (1.5x slower for a 24x6x24 product in isolation). M = P A (24 x 22 on the
+      // structured stages) is the exception: as a local it spills, and the whole factorisation is
+      // 10 % slower than with M in the member M_ (measured at nx = 22).
+      auto M = M_.template leftCols<NX>();
+      PaddedGain SbarT;
+      InputMatrix Rbar;
       bool structured = false;
       if constexpr (kStructurable) {
         const internal::AxisDynamics& s = axis_[k];
         if (s.on) {
           // M = P A: columns of P combined by the identity blocks, plus the dense rows A_w.
           if constexpr (NW > 0)
-            M_.template leftCols<NX>().noalias() = P.template middleCols<NW>(2 * NA).lazyProduct(Aw_[k]);
+            M.noalias() = P.template middleCols<NW>(2 * NA).lazyProduct(Aw_[k]);
           else
-            M_.template leftCols<NX>().setZero();
-          M_.template leftCols<NA>() += P.template leftCols<NA>();
-          M_.template middleCols<NA>(NA) += s.a * P.template leftCols<NA>() + P.template middleCols<NA>(NA);
+            M.setZero();
+          M.template leftCols<NA>() += P.template leftCols<NA>();
+          M.template middleCols<NA>(NA) += s.a * P.template leftCols<NA>() + P.template middleCols<NA>(NA);
           // G = A' M is formed below, in the lower panels of P_k only.
           // PB = P B, Rbar = B' P B, SbarT = S' + A' P B.
-          PB_ = s.c * P.template leftCols<NA>() + s.d * P.template middleCols<NA>(NA);
-          if constexpr (NW > 0) PB_.noalias() += P.template middleCols<NW>(2 * NA).lazyProduct(Bw_[k]);
-          Rbar_ = s.c * PB_.template topRows<NA>() + s.d * PB_.template middleRows<NA>(NA);
-          SbarT_ = ST_[k];
+          PaddedGain PB = s.c * P.template leftCols<NA>() + s.d * P.template middleCols<NA>(NA);
+          if constexpr (NW > 0) PB += Mul(P.template middleCols<NW>(2 * NA), Bw_[k]);
+          Rbar = s.c * PB.template topRows<NA>() + s.d * PB.template middleRows<NA>(NA);
+          SbarT = ST_[k];
           if constexpr (NW > 0) {
-            Rbar_.noalias() += BwT_[k].lazyProduct(PB_.template middleRows<NW>(2 * NA));
-            SbarT_.noalias() += AwT_[k].lazyProduct(PB_.template middleRows<NW>(2 * NA));
+            Rbar += Mul(BwT_[k], PB.template middleRows<NW>(2 * NA));
+            SbarT += Mul(AwT_[k], PB.template middleRows<NW>(2 * NA));
           }
-          SbarT_.template topRows<NA>() += PB_.template topRows<NA>();
-          SbarT_.template middleRows<NA>(NA) += s.a * PB_.template topRows<NA>() + PB_.template middleRows<NA>(NA);
+          SbarT.template topRows<NA>() += PB.template topRows<NA>();
+          SbarT.template middleRows<NA>(NA) += s.a * PB.template topRows<NA>() + PB.template middleRows<NA>(NA);
           structured = true;
         }
       }
@@ -734,39 +742,37 @@ class RiccatiIpmSolver {
           G_.template rightCols<NXP - NX>().setZero();
         }
         PB_.noalias() = P.template leftCols<NX>().lazyProduct(B);
-        Rbar_.noalias() = B.transpose().lazyProduct(PB_.template topRows<NX>());
-        SbarT_ = ST_[k];
-        SbarT_.template topRows<NX>().noalias() += A.transpose().lazyProduct(PB_.template topRows<NX>());
+        Rbar.noalias() = B.transpose().lazyProduct(PB_.template topRows<NX>());
+        SbarT = ST_[k];
+        SbarT.template topRows<NX>().noalias() += A.transpose().lazyProduct(PB_.template topRows<NX>());
       }
-      Rbar_ += qp.R[k];
-      Rbar_.diagonal() += ub_[k].diag.matrix();
-      if (!internal::CholeskyInverse<NU>(Rbar_, &Linv_[k])) return false;
-      LsT_[k].noalias() = SbarT_.lazyProduct(Linv_[k].transpose());
+      Rbar += qp.R[k];
+      Rbar.diagonal() += ub_[k].diag.matrix();
+      InputMatrix Linv;
+      if (!internal::CholeskyInverse<NU>(Rbar, &Linv)) return false;
+      Linv_[k] = Linv;
+      const PaddedGain LsT = Mul(SbarT, Linv.transpose());
+      LsT_[k] = LsT;
       if (k > 0 || !x0_all_fixed_) {
         // P_k = Q + D + G - Ls'Ls. The symmetric products are formed in the lower panels only
         // (panel j: tile rows j.. of tile column j) and the upper tiles are then mirrored.
         PaddedMatrix& Pk = P_[k];
-        const PaddedGain& LsT = LsT_[k];
         ForEachPanel([&](auto panel) {
           constexpr int j0 = decltype(panel)::value * kTile, rows = NXP - j0;
-          auto Pj = Pk.template block<rows, kTile>(j0, j0);
+          Eigen::Matrix<double, rows, kTile> Pj = -Mul(LsT.template bottomRows<rows>(), LsT.template middleRows<kTile>(j0).transpose());
           if (structured) {
-            if constexpr (NW > 0) {
-              Pj.noalias() = AwT_[k].template bottomRows<rows>().lazyProduct(M_.template block<NW, kTile>(2 * NA, j0));
-            } else {
-              Pj.setZero();
-            }
+            if constexpr (NW > 0) Pj += Mul(AwT_[k].template bottomRows<rows>(), M.template block<NW, kTile>(2 * NA, j0));
           } else {
-            Pj = G_.template block<rows, kTile>(j0, j0);
+            Pj += G_.template block<rows, kTile>(j0, j0);
           }
-          Pj.noalias() -= LsT.template bottomRows<rows>().lazyProduct(LsT.template middleRows<kTile>(j0).transpose());
+          Pk.template block<rows, kTile>(j0, j0) = Pj;
         });
         if constexpr (kStructurable) {
           if (structured) {
             // The identity blocks of A' (rows of the upper tiles are overwritten by the mirror).
             const double a = axis_[k].a;
-            Pk.template topRows<NA>() += M_.template topRows<NA>();
-            Pk.template middleRows<NA>(NA) += a * M_.template topRows<NA>() + M_.template middleRows<NA>(NA);
+            Pk.template topLeftCorner<NA, NX>() += M.template topRows<NA>();
+            Pk.template block<NA, NX>(NA, 0) += a * M.template topRows<NA>() + M.template middleRows<NA>(NA);
           }
         }
         MirrorLowerTiles(&Pk);
@@ -788,6 +794,11 @@ class RiccatiIpmSolver {
   template <typename F, int... J>
   static void ForEachPanel(F& f, std::integer_sequence<int, J...>) {
     (f(std::integral_constant<int, J>()), ...);
+  }
+  // A fixed-size product evaluated into a local temporary (see Factorize()).
+  template <typename L, typename R>
+  static Eigen::Matrix<double, L::RowsAtCompileTime, R::ColsAtCompileTime> Mul(const L& l, const R& r) {
+    return l.lazyProduct(r);
   }
   // Copies the lower tiles of *P onto the upper ones.
   static void MirrorLowerTiles(PaddedMatrix* P) {
@@ -813,11 +824,11 @@ class RiccatiIpmSolver {
       const InputGain PB = P * B;
       InputMatrix R = qp.R[k];
       R.diagonal() += ub_[k].diag.matrix();
-      Rbar_ = R;
-      Rbar_.noalias() += B.transpose() * PB;
+      InputMatrix Rbar = R;
+      Rbar.noalias() += B.transpose() * PB;
       CrossMatrix Sbar = qp.S[k];
       Sbar.noalias() += PB.transpose() * A;
-      if (!internal::CholeskyInverse<NU>(Rbar_, &Linv_[k])) return false;
+      if (!internal::CholeskyInverse<NU>(Rbar, &Linv_[k])) return false;
       const CrossMatrix Ls = Linv_[k] * Sbar;
       LsT_[k].setZero();
       LsT_[k].template topRows<NX>() = Ls.transpose();
@@ -1036,8 +1047,7 @@ class RiccatiIpmSolver {
   std::vector<Eigen::Matrix<double, NU, NWS>> BwT_;
   // Scratch of one stage.
   PaddedMatrix M_ = PaddedMatrix::Zero(), G_ = PaddedMatrix::Zero();
-  PaddedGain PB_ = PaddedGain::Zero(), SbarT_ = PaddedGain::Zero();
-  InputMatrix Rbar_;
+  PaddedGain PB_ = PaddedGain::Zero();
 };
 
 }  // namespace cms::qp
