@@ -703,8 +703,8 @@ class RiccatiIpmSolver {
       // The small products are evaluated into locals (Mul()) and stored once: written straight into
       // members or the heap, Eigen's lazy products reload their operands after every store, as they
       // might alias (1.5x slower for a 24x6x24 product in isolation). M = P A (24 x 22 on the
-      // structured stages) is the exception (66 vector registers of data; there are 32): as a local, the factorisation is
-      // about 15 % slower than with M in the member M_ (measured at nx = 22).
+      // structured stages, 66 vector registers of data where there are 32) is the exception: as a
+      // local, the factorisation is about 15 % slower than with M in the member M_ (nx = 22).
       auto M = M_.template leftCols<NX>();
       PaddedGain SbarT;
       InputMatrix Rbar;
