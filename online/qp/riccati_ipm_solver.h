@@ -759,9 +759,11 @@ class RiccatiIpmSolver {
         PaddedMatrix& Pk = P_[k];
         ForEachPanel([&](auto panel) {
           constexpr int j0 = decltype(panel)::value * kTile, rows = NXP - j0;
-          Eigen::Matrix<double, rows, kTile> Pj = -Mul(LsT.template bottomRows<rows>(), LsT.template middleRows<kTile>(j0).transpose());
+          Eigen::Matrix<double, rows, kTile> Pj =
+              -Mul(LsT.template bottomRows<rows>(), LsT.template middleRows<kTile>(j0).transpose());
           if (structured) {
-            if constexpr (NW > 0) Pj += Mul(AwT_[k].template bottomRows<rows>(), M.template block<NW, kTile>(2 * NA, j0));
+            if constexpr (NW > 0)
+              Pj += Mul(AwT_[k].template bottomRows<rows>(), M.template block<NW, kTile>(2 * NA, j0));
           } else {
             Pj += G_.template block<rows, kTile>(j0, j0);
           }
@@ -804,7 +806,8 @@ class RiccatiIpmSolver {
   static void MirrorLowerTiles(PaddedMatrix* P) {
     for (int j = 0; j < kTiles; ++j)
       for (int i = j + 1; i < kTiles; ++i)
-        P->template block<kTile, kTile>(j * kTile, i * kTile) = P->template block<kTile, kTile>(i * kTile, j * kTile).transpose();
+        P->template block<kTile, kTile>(j * kTile, i * kTile) =
+            P->template block<kTile, kTile>(i * kTile, j * kTile).transpose();
   }
 
   // The same factorisation in the stable (Joseph) form, with dense kernels: with the gain
