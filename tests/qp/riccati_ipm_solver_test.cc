@@ -341,6 +341,23 @@ TEST(RiccatiIpmSolver, InfeasibleProblemIsReported) {
   EXPECT_EQ(solver.summary().iterations, 0);
 }
 
+// A NaN in a warm-start iterate (x, u or pi) must end the solve as non_finite_iterate, not as a
+// "solved" or a crash: the residual norms have to propagate it (they are the only check).
+TEST(RiccatiIpmSolver, NonFiniteWarmStartIterateIsReported) {
+  const OcpQp<22, 8> qp = MakeStandardProblem<22>();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int which = 0; which < 3; ++which) {
+    SolverOptions options;
+    options.warm_start = WarmStart::kPrimalDual;
+    RiccatiIpmSolver<22, 8> solver(qp.N, options);
+    OcpQpSolution<22, 8> s(qp.N);
+    if (which == 0) s.x[17](19) = nan;  // A vibration state: reaches rx, ru, e only via products.
+    if (which == 1) s.u[30](2) = nan;
+    if (which == 2) s.pi[44](20) = nan;
+    EXPECT_EQ(solver.Solve(qp, &s), SolverStatus::kNonFiniteIterate) << which;
+  }
+}
+
 TEST(RiccatiIpmSolver, NonFiniteDataIsReported) {
   const OcpQp<16, 8> good = MakeStandardProblem<16>();
   RiccatiIpmSolver<16, 8> solver(good.N);
