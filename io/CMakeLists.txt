@@ -22,8 +22,10 @@ endif()
 target_compile_definitions(cms_io PRIVATE CMS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 # The command-line contract shared by the programs (docs/cli.md).
-add_library(cms_cli cli.cc)
+add_library(cms_cli cli.cc cli_progress.cc)
 target_link_libraries(cms_cli PUBLIC cms_options gflags)
+# --version prints the project's version; --help lists the flags defined in the project's sources.
+target_compile_definitions(cms_cli PRIVATE CMS_VERSION="${PROJECT_VERSION}" CMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(cms_signal cms_signal.cc)
 target_link_libraries(cms_signal PRIVATE cms_io gflags)
