@@ -11,7 +11,7 @@ endif()
 # The paper's Table V in simulation (writes docs/results.md; see experiments/reproduce_table5.sh).
 if(TARGET cms_online)
   add_executable(cms_table5 table5/table5.cc)
-  target_link_libraries(cms_table5 PRIVATE cms_online gflags)
+  target_link_libraries(cms_table5 PRIVATE cms_online cms_cli gflags)
 endif()
 
 # The RTI controller's QP warm start compared on a recording (docs/online.md, "QP warm start").

@@ -8,7 +8,7 @@ add_library(cms_offline_lib
 target_link_libraries(cms_offline_lib PUBLIC cms_core cms_io PkgConfig::IPOPT)
 
 add_executable(cms_offline cms_offline_main.cc)
-target_link_libraries(cms_offline PRIVATE cms_offline_lib gflags)
+target_link_libraries(cms_offline PRIVATE cms_offline_lib cms_cli gflags)
 
 # Experiment helper (experiments/bench_offline.sh): the bundled recording repeated to a given length.
 add_executable(make_long_reference ${PROJECT_SOURCE_DIR}/experiments/offline/make_long_reference.cc)

@@ -4,22 +4,24 @@
 //
 //   cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] [--config=FILE]
 //               [--warm_start=SOL.h5] [--hessian=hybrid|gauss-newton|exact|lbfgs] [--tol=1e-6]
-//               [--max_iter=1000] [--max_wall_time=0] [--quiet]
+//               [--max_iter=1000] [--max_wall_time=0] [--progress=false]
 //
 // Progress (iteration, objective, infeasibility, elapsed time) goes to stderr at most once a
-// second; the summary table to stdout. Exit codes: 0 solved, 1 not converged (the file is still
-// written and its status attribute says why), 2 bad input (the message names the file or flag).
+// second (--progress=false, or --quiet, silences it); the summary table to stdout. Exit codes
+// (io/cli.h): 0 solved, 1 not converged (the file is still written and its status attribute says
+// why), 2 bad input (the message names the file or flag).
 #include <gflags/gflags.h>
 #include <malloc.h>
 
 #include <cstdio>
-#include <cstring>
+#include <cstdlib>
 #include <iostream>
 #include <limits>
 #include <sstream>
 #include <string>
 
 #include "core/config.h"
+#include "io/cli.h"
 #include "io/errors.h"
 #include "offline/offline_solver.h"
 #include "offline/solution_file.h"
@@ -40,7 +42,7 @@ DEFINE_double(tol, 1e-6, "Ipopt convergence tolerance");
 DEFINE_int32(max_iter, 1000, "Ipopt iteration limit");
 DEFINE_double(max_wall_time, 0.0, "stop after this many seconds (0: no limit)");
 DEFINE_int32(print_level, 0, "Ipopt's own output level (0: none)");
-DEFINE_bool(quiet, false, "no progress lines");
+DEFINE_bool(quiet, false, "no progress lines (the same as --progress=false)");
 DEFINE_int32(hybrid_stall_iterations, 3,
              "with --hessian=hybrid: switch to the exact Hessian once Gauss-Newton has not halved the dual "
              "infeasibility in this many iterations at mu <= 1e-9 (0: as soon as mu <= 1e-9)");
@@ -48,32 +50,13 @@ DEFINE_string(ipopt, "", "extra Ipopt options, 'name=value[,name=value...]' (for
 
 namespace {
 
-constexpr int kExitSolved = 0;
-constexpr int kExitNotConverged = 1;
-constexpr int kExitBadInput = 2;
+constexpr int kExitSolved = cms::cli::kExitOk;
+constexpr int kExitNotConverged = cms::cli::kExitFailed;
+constexpr int kExitBadInput = cms::cli::kExitBadInput;
 
 [[noreturn]] void BadInput(const std::string& message) {
   std::fprintf(stderr, "cms_offline: %s\n", message.c_str());
   std::exit(kExitBadInput);
-}
-
-// gflags exits with 1 on an unknown flag, which would read as "not converged": check first.
-void RejectUnknownFlags(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    const char* arg = argv[i];
-    if (arg[0] != '-')
-      BadInput(std::string("unexpected argument '") + arg + "' (flags are --name=value)");
-    while (*arg == '-') ++arg;
-    std::string name(arg, std::strcspn(arg, "="));
-    gflags::CommandLineFlagInfo info;
-    if (name == "help" || name == "helpfull" || name == "helpshort" || name == "version") continue;
-    if (gflags::GetCommandLineFlagInfo(name.c_str(), &info)) continue;
-    if (name.rfind("no", 0) == 0 && gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info) &&
-        info.type == "bool") {
-      continue;
-    }
-    BadInput("unknown flag --" + name + " (see --help)");
-  }
 }
 
 }  // namespace
@@ -87,8 +70,7 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "the optimal motion of the CMS for a whole recording (paper eq. 11-13, Ipopt)\n"
       "  cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] ...");
-  RejectUnknownFlags(argc, argv);
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  if (!cms::cli::ParseFlags("cms_offline", &argc, &argv)) return kExitBadInput;
   if (FLAGS_reference.empty()) BadInput("--reference=REC.h5 is required");
   if (FLAGS_out.empty()) BadInput("--out=SOL.h5 is required");
 
@@ -148,11 +130,13 @@ int main(int argc, char** argv) {
     }
   }
 
-  if (!FLAGS_quiet) {
-    options.progress = [](const cms::OfflineProgress& p) {
-      std::fprintf(stderr, "iter %4d  objective %.6e  inf_pr %.2e  inf_du %.2e  mu %.1e  %.1f s\n",
-                   p.iteration, p.objective, p.primal_infeasibility, p.dual_infeasibility,
-                   p.barrier_parameter, p.elapsed);
+  // SolveOffline reports at most once per options.progress_interval (1 s), and the last iterate.
+  const cms::cli::Progress progress("cms_offline", cms::cli::ProgressEnabled() && !FLAGS_quiet, 0.0);
+  if (progress.enabled()) {
+    options.progress = [&progress](const cms::OfflineProgress& p) {
+      progress.Print("iter %4d  objective %.6e  inf_pr %.2e  inf_du %.2e  mu %.1e  %.1f s", p.iteration,
+                     p.objective, p.primal_infeasibility, p.dual_infeasibility, p.barrier_parameter,
+                     p.elapsed);
     };
   }
   cms::OfflineSolution solution;

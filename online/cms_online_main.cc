@@ -3,11 +3,11 @@
 //              [--warm_start=SOL.h5 [--track_warm_start]] [--config=FILE]
 //              [--fault=KIND@TIME[:COUNT]]... [--qp_dump_dir=DIR] [--plant_config=FILE]
 // Without --reference, the bundled real recording (data/comma2k19_city_60s_imu.csv) is used.
-// Exit codes: 0 the run ended normally, 1 it ended in a fault stop or a washout (the file is still
-// written) or a limit was exceeded (never expected), 2 bad input.
+// Exit codes (io/cli.h): 0 the run ended normally, 1 it ended in a fault stop or a washout (the file is
+// still written) or a limit was exceeded (never expected), 2 bad input. A progress line each second on
+// stderr unless --progress=false.
 #include <gflags/gflags.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "io/cli.h"
 #include "io/data_paths.h"
 #include "io/errors.h"
 #include "io/imu_import.h"
@@ -27,7 +28,6 @@ DEFINE_string(plant, "ideal", "simulated plant: ideal or vibration");
 DEFINE_string(warm_start, "", "offline solution (cms_offline) of the same recording to start from");
 DEFINE_bool(track_warm_start, false, "track the warm start's states instead of x_neutral");
 DEFINE_string(config, "", "parameter file (core keys, kalman.*, plant.*, guard.*, supervisor.*, cycle.*, rti.*, qp_dump.*)");
-DEFINE_bool(progress, true, "print progress to stderr, at most once a second");
 DEFINE_string(fault, "",
               "inject a fault, KIND@TIME[:COUNT] (repeatable, or comma-separated): KIND one of "
               "nan_measurement, measurement_jump, qp_failure, stale_reference, non_finite_solution; "
@@ -43,7 +43,7 @@ constexpr double kViolationTolerance = 1e-9;
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "cms_online: %s\n", message.c_str());
-  return 2;
+  return cms::cli::kExitBadInput;
 }
 
 double Rms(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, int column, int shift = 0) {
@@ -87,8 +87,7 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "cms_online --reference=REC.h5 --out=RUN.h5 [--model=sm|am] [--plant=ideal|vibration] "
       "[--warm_start=SOL.h5] [--config=FILE] [--plant_config=FILE]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (argc > 1) return Fail(std::string("unexpected argument '") + argv[1] + "'");
+  if (!cms::cli::ParseFlags("cms_online", &argc, &argv)) return cms::cli::kExitBadInput;
   if (FLAGS_out.empty()) return Fail("--out=RUN.h5 is required");
 
   cms::CmsParameters params = cms::DefaultParameters();
@@ -143,15 +142,11 @@ int main(int argc, char** argv) {
     return Fail(e.what());
   }
 
-  auto last_print = std::chrono::steady_clock::now();
-  const auto start = last_print;
-  if (FLAGS_progress) {
+  cms::cli::Progress progress("cms_online");
+  if (progress.enabled()) {
     options.progress = [&](int step, int total) {
-      const auto now = std::chrono::steady_clock::now();
-      if (step != total && now - last_print < std::chrono::seconds(1)) return;
-      last_print = now;
-      std::fprintf(stderr, "cms_online: step %d/%d (%.0f%%), %.1f s\n", step, total,
-                   100.0 * step / total, std::chrono::duration<double>(now - start).count());
+      if (!progress.Due(step == total)) return;
+      progress.Print("step %d/%d (%.0f%%), %.1f s", step, total, 100.0 * step / total, progress.Elapsed());
     };
   }
   cms::Trajectory run;
@@ -188,15 +183,15 @@ int main(int argc, char** argv) {
                 cms::ToString(t.reason));
   }
   for (const std::string& dump : summary.qp_dumps) std::printf("failed QP written to %s\n", dump.c_str());
-  int status = 0;
+  int status = cms::cli::kExitOk;
   if (summary.max_limit_violation > kViolationTolerance) {
     std::fprintf(stderr, "cms_online: an axis limit was exceeded by %.3g\n", summary.max_limit_violation);
-    status = 1;
+    status = cms::cli::kExitFailed;
   }
   if (summary.final_state != cms::SupervisorState::kCueing) {
     std::fprintf(stderr, "cms_online: the run ended in %s: %s\n", cms::ToString(summary.final_state),
                  run.status.c_str());
-    status = 1;
+    status = cms::cli::kExitFailed;
   }
   return status;
 }

@@ -7,6 +7,8 @@
 // Each cell also gets the error over the active part of its signals (lead-in and tail excluded) and the
 // IMU noise floor: every run is repeated with the IMU noise off (the IMU is not fed back, so the axis
 // path is the same) and the floor is the RMS of the difference of the two measurements.
+// Exit codes (io/cli.h): 0 written, 1 written but a run exceeded a Table II limit, 2 bad input. A
+// progress line on stderr (--progress=false: none).
 #include <gflags/gflags.h>
 
 #include <algorithm>
@@ -21,6 +23,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/imu_import.h"
 #include "io/synthetic.h"
@@ -45,7 +48,7 @@ constexpr double kMeasurementShift = 0.072;  // [s] paper Sec. VII: the identifi
 constexpr double kQuickRealDuration = 10.0;  // [s] of the bundled recording in --quick
 // A limit excursion up to this is rounding of the safety filter's arithmetic, not a violation.
 constexpr double kLimitRounding = 1e-9;
-constexpr int kExitBadInput = 2;
+constexpr int kExitBadInput = cms::cli::kExitBadInput;
 const char* kChannels[6] = {"f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z"};
 const char* kUnits[6] = {"m/s^2", "m/s^2", "m/s^2", "deg/s", "deg/s", "deg/s"};
 const char* kModels[2] = {"SM", "AM"};
@@ -133,7 +136,7 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "the paper's Table V in simulation.\n"
       "  cms_table5 --out=docs/results.md [--runs_dir=DIR] [--plant_config=FILE] [--quick]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  if (!cms::cli::ParseFlags("cms_table5", &argc, &argv)) return kExitBadInput;
   const cms::CmsParameters params = cms::DefaultParameters();
   cms::CmsParameters plant_params = params;
   try {
@@ -212,6 +215,7 @@ int main(int argc, char** argv) {
     written.push_back(path);
   };
 
+  cms::cli::Progress progress("cms_table5");
   try {
     // The real recording first, while nothing else runs: its timing is the speed figure.
     cms::Recording real = cms::LoadBundledRecording(params.sample_time);
@@ -228,18 +232,22 @@ int main(int argc, char** argv) {
       const cms::Trajectory t = run(real, model, "car", &real_summary[model], &noise_free);
       AddRun(t, noise_free, shift, real.time(0), real.time(real.size() - 1), &cells[6][model]);
       save(t, real, "car", model);
-      std::fprintf(stderr, "real recording %s done\n", kModels[model]);
+      if (progress.Due()) progress.Print("real recording %s done, %.0f s", kModels[model], progress.Elapsed());
     }
-    const std::vector<cms::BatteryEntry> battery = cms::PaperBattery(params.sample_time);
+    std::vector<cms::BatteryEntry> battery;
     std::map<int, int> per_channel;
-    double lead_in = 0.0, tail = 0.0;
-    for (const cms::BatteryEntry& entry : battery) {
-      const int channel = static_cast<int>(entry.options.channel);
+    for (const cms::BatteryEntry& entry : cms::PaperBattery(params.sample_time)) {
       if (FLAGS_quick && (entry.options.duration != 1.0 ||
                           entry.options.amplitude != cms::PaperAmplitude(entry.options.channel) ||
-                          per_channel[channel]++ > 0)) {
+                          per_channel[static_cast<int>(entry.options.channel)]++ > 0)) {
         continue;
       }
+      battery.push_back(entry);
+    }
+    double lead_in = 0.0, tail = 0.0;
+    for (size_t b = 0; b < battery.size(); ++b) {
+      const cms::BatteryEntry& entry = battery[b];
+      const int channel = static_cast<int>(entry.options.channel);
       const cms::Recording reference = cms::MakeSyntheticSignal(entry.options);
       const double onset = reference.numeric_attributes.at("onset_time");
       lead_in = entry.options.lead_in;
@@ -251,7 +259,10 @@ int main(int argc, char** argv) {
         AddRun(t, noise_free, shift, onset, onset + entry.options.duration, &cells[channel][model]);
         save(t, reference, name, model);
       }
-      std::fprintf(stderr, "%s done\n", entry.file_name.c_str());
+      if (progress.Due(b + 1 == battery.size())) {
+        progress.Print("signal %zu/%zu (%s) done, %.0f s", b + 1, battery.size(), name.c_str(),
+                       progress.Elapsed());
+      }
     }
 
     // ------------------------------------------------------------------------------------ the report
@@ -382,5 +393,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cms_table5: error: %s\n", e.what());
     return kExitBadInput;
   }
-  return 0;
+  for (int model = 0; model < 2; ++model) {
+    if (max_violation[model] > kLimitRounding) {
+      std::fprintf(stderr, "cms_table5: %s exceeded a Table II limit by %.3g in %s (the report says so)\n",
+                   kModels[model], max_violation[model], worst_run[model].c_str());
+      return cms::cli::kExitFailed;
+    }
+  }
+  return cms::cli::kExitOk;
 }

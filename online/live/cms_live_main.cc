@@ -39,7 +39,6 @@ DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
 DEFINE_double(connect_timeout, 60.0, "seconds to wait for the robot's first datagram");
 DEFINE_double(robot_timeout, 1.0, "a session ends when the robot has been silent this many seconds");
 DEFINE_double(hold_time, 0.5, "seconds to keep answering once washed out or stopped, before ending");
-DEFINE_bool(progress, true, "a progress line each second on stderr");
 
 namespace {
 
@@ -50,7 +49,7 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "cms_live: %s\n", message.c_str());
-  return 2;
+  return cms::cli::kExitBadInput;
 }
 
 }  // namespace
@@ -93,7 +92,7 @@ int main(int argc, char** argv) {
     options.connect_timeout_s = FLAGS_connect_timeout;
     options.robot_timeout_s = FLAGS_robot_timeout;
     options.hold_time_s = FLAGS_hold_time;
-    options.progress = FLAGS_progress;
+    options.progress = cms::cli::ProgressEnabled();  // the runtime's own line, once a second
     if (!(FLAGS_connect_timeout > 0) || !(FLAGS_robot_timeout > 0) || !(FLAGS_hold_time >= 0)) {
       return Fail("--connect_timeout and --robot_timeout must be > 0, --hold_time >= 0");
     }
@@ -154,9 +153,9 @@ int main(int argc, char** argv) {
               (unsigned long long)summary.robot_delay, summary.overruns,
               (unsigned long long)summary.records_lost);
   if (!FLAGS_log.empty()) std::printf("wrote %s\n", FLAGS_log.c_str());
-  if (summary.end == cms::live::LiveEnd::kWashedOut) return 0;
+  if (summary.end == cms::live::LiveEnd::kWashedOut) return cms::cli::kExitOk;
   std::fprintf(stderr, "cms_live: the session ended: %s%s%s\n", cms::live::ToString(summary.end),
                summary.end == cms::live::LiveEnd::kFaultStop ? ": " : "",
                summary.end == cms::live::LiveEnd::kFaultStop ? cms::ToString(summary.fault_reason) : "");
-  return 1;
+  return cms::cli::kExitFailed;
 }
