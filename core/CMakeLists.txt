@@ -6,4 +6,4 @@ add_library(cms_core
 target_link_libraries(cms_core PUBLIC cms_options cms_jet)
 
 add_executable(cms_model cms_model_main.cc)
-target_link_libraries(cms_model PRIVATE cms_core gflags)
+target_link_libraries(cms_model PRIVATE cms_core cms_cli gflags)

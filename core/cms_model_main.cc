@@ -1,6 +1,7 @@
 // cms_model: evaluates the inertial output y(q, v, u) = [f_H; omega_H] of the CMS (docs/model.md).
 //   cms_model --q=q0,...,q7 --v=v0,...,v7 --u=u0,...,u7 [--jacobian] [--config=FILE]
 // prints `f_x f_y f_z omega_x omega_y omega_z` and, with --jacobian, six rows of dy/d(q, v, u).
+// Exit codes (io/cli.h): 0 printed, 2 bad input.
 #include <gflags/gflags.h>
 
 #include <cerrno>
@@ -12,6 +13,7 @@
 
 #include "core/config.h"
 #include "core/kinematics.h"
+#include "io/cli.h"
 
 DEFINE_string(q, "", "axis positions q0..q7, comma-separated (default: the neutral state)");
 DEFINE_string(v, "", "axis velocities v0..v7 (default: 0)");
@@ -35,7 +37,7 @@ cms::VecAxes ParseAxes(const std::string& flag, const std::string& text) {
     if (!whole || errno == ERANGE || !std::isfinite(value)) {
       std::fprintf(stderr, "cms_model: --%s: '%s' is not a finite number\n", flag.c_str(),
                    item.c_str());
-      std::exit(2);
+      std::exit(cms::cli::kExitBadInput);
     }
     if (count < cms::kNumAxes) out[count] = value;
     ++count;
@@ -44,7 +46,7 @@ cms::VecAxes ParseAxes(const std::string& flag, const std::string& text) {
   if (count != cms::kNumAxes) {
     std::fprintf(stderr, "cms_model: --%s needs %d comma-separated values, got '%s'\n",
                  flag.c_str(), cms::kNumAxes, text.c_str());
-    std::exit(2);
+    std::exit(cms::cli::kExitBadInput);
   }
   return out;
 }
@@ -54,17 +56,13 @@ cms::VecAxes ParseAxes(const std::string& flag, const std::string& text) {
 int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "cms_model --q=q0,...,q7 --v=v0,...,v7 --u=u0,...,u7 [--jacobian] [--config=FILE]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (argc > 1) {
-    std::fprintf(stderr, "cms_model: unexpected argument '%s'\n", argv[1]);
-    return 2;
-  }
+  if (!cms::cli::ParseFlags("cms_model", &argc, &argv)) return cms::cli::kExitBadInput;
   cms::CmsParameters params;
   try {
     params = cms::LoadParameters(FLAGS_config);
   } catch (const cms::ConfigError& e) {
     std::fprintf(stderr, "cms_model: %s\n", e.what());
-    return 2;
+    return cms::cli::kExitBadInput;
   }
   const cms::VecAxes q = FLAGS_q.empty() ? params.q_neutral : ParseAxes("q", FLAGS_q);
   const cms::VecAxes v = FLAGS_v.empty() ? cms::VecAxes::Zero() : ParseAxes("v", FLAGS_v);

@@ -1,11 +1,11 @@
 # Benchmarks (Google Benchmark) and experiment programs; never part of the test run.
 if(CMS_BUILD_BENCHMARKS)
   add_executable(cms_core_bench bench/core_bench.cc)
-  target_link_libraries(cms_core_bench PRIVATE cms_core benchmark::benchmark)
+  target_link_libraries(cms_core_bench PRIVATE cms_core cms_cli benchmark::benchmark)
 endif()
 if(CMS_BUILD_BENCHMARKS AND TARGET cms_live_log)
   add_executable(cms_live_log_bench bench/live_log_bench.cc)
-  target_link_libraries(cms_live_log_bench PRIVATE cms_live_log benchmark::benchmark)
+  target_link_libraries(cms_live_log_bench PRIVATE cms_live_log cms_cli benchmark::benchmark)
 endif()
 
 # The paper's Table V in simulation (writes docs/results.md; see experiments/reproduce_table5.sh).

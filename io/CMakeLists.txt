@@ -28,4 +28,4 @@ target_link_libraries(cms_cli PUBLIC cms_options gflags)
 target_compile_definitions(cms_cli PRIVATE CMS_VERSION="${PROJECT_VERSION}" CMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(cms_signal cms_signal.cc)
-target_link_libraries(cms_signal PRIVATE cms_io gflags)
+target_link_libraries(cms_signal PRIVATE cms_io cms_cli gflags)

@@ -1,6 +1,7 @@
 // cms_signal: writes reference signals (docs/formats.md): one synthetic test signal, the paper's whole
 // battery, the identification excitation, an imported IMU log, or a recording converted between HDF5 and CSV.
-// Exit codes: 0 success, 2 bad input (the message names the file, and line/column for CSV), 1 other.
+// Exit codes (io/cli.h): 0 success, 2 bad input (the message names the flag or file, and line/column for
+// CSV), 1 the job failed otherwise (an unexpected error).
 #include <gflags/gflags.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <iostream>
 #include <string>
 
+#include "io/cli.h"
 #include "io/csv.h"
 #include "io/data_paths.h"
 #include "io/errors.h"
@@ -52,53 +54,7 @@ DEFINE_double(cutoff_frequency, 5.0, "Zero-lag low-pass cut-off [Hz]; 0 disables
 namespace cms {
 namespace {
 
-constexpr int kExitBadInput = 2;
-
-// gflags exits with code 1 on unknown flags or unparsable values; check them first so that every bad
-// input exits with 2 and a clear message.
-void CheckFlagsBeforeParsing(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    if (arg == "--") break;
-    if (arg.size() < 2 || arg[0] != '-') {
-      throw InputError("unexpected argument '" + arg + "' (flags are --name=value)");
-    }
-    arg = arg.substr(arg[1] == '-' ? 2 : 1);
-    const size_t equals = arg.find('=');
-    std::string name = arg.substr(0, equals);
-    const bool has_value = equals != std::string::npos;
-    std::string value = has_value ? arg.substr(equals + 1) : "";
-    if (name == "help" || name == "helpfull" || name == "helpshort" || name == "version") continue;
-    gflags::CommandLineFlagInfo info;
-    if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) {
-      if (!has_value && name.rfind("no", 0) == 0 &&
-          gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info) && info.type == "bool") {
-        continue;
-      }
-      throw InputError("unknown flag --" + name + " (see --help)");
-    }
-    if (info.type == "bool") {
-      if (has_value && value != "true" && value != "false" && value != "1" && value != "0") {
-        throw InputError("--" + name + ": '" + value + "' is not true or false");
-      }
-      continue;
-    }
-    if (!has_value) {
-      if (i + 1 >= argc) throw InputError("--" + name + " needs a value");
-      value = argv[++i];
-    }
-    if (info.type == "double" || info.type == "int32") {
-      char* end = nullptr;
-      const double number = std::strtod(value.c_str(), &end);
-      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(number)) {
-        throw InputError("--" + name + ": '" + value + "' is not a finite number");
-      }
-      if (info.type == "int32" && number != std::floor(number)) {
-        throw InputError("--" + name + ": '" + value + "' is not an integer");
-      }
-    }
-  }
-}
+constexpr int kExitBadInput = cli::kExitBadInput;
 
 void CheckOutputName(const std::string& path, const char* flag) {
   if (path.empty()) throw InputError(std::string("missing ") + flag + "=FILE.h5 or FILE.csv");
@@ -235,16 +191,14 @@ int main(int argc, char** argv) {
       "  cms_signal --bundled --out=city.h5\n"
       "  cms_signal --convert=drive.h5 --out=drive.csv\n"
       "See docs/formats.md.");
+  if (!cms::cli::ParseFlags("cms_signal", &argc, &argv)) return cms::cli::kExitBadInput;
   try {
-    cms::CheckFlagsBeforeParsing(argc, argv);
-    gflags::ParseCommandLineFlags(&argc, &argv, true);
-    if (argc > 1) throw cms::InputError(std::string("unexpected argument '") + argv[1] + "'");
     return cms::Run();
   } catch (const cms::InputError& e) {
     std::cerr << "cms_signal: error: " << e.what() << "\n";
     return cms::kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "cms_signal: internal error: " << e.what() << "\n";
-    return 1;
+    return cms::cli::kExitFailed;
   }
 }

@@ -12,8 +12,8 @@ target_link_libraries(cms_offline PRIVATE cms_offline_lib cms_cli gflags)
 
 # Experiment helper (experiments/bench_offline.sh): the bundled recording repeated to a given length.
 add_executable(make_long_reference ${PROJECT_SOURCE_DIR}/experiments/offline/make_long_reference.cc)
-target_link_libraries(make_long_reference PRIVATE cms_io gflags)
+target_link_libraries(make_long_reference PRIVATE cms_io cms_cli gflags)
 
 # Experiment (docs/offline.md): where along the recording the dual infeasibility lives.
 add_executable(offline_dual_profile ${PROJECT_SOURCE_DIR}/experiments/offline/offline_dual_profile.cc)
-target_link_libraries(offline_dual_profile PRIVATE cms_offline_lib gflags)
+target_link_libraries(offline_dual_profile PRIVATE cms_offline_lib cms_cli gflags)

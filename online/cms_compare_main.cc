@@ -6,7 +6,7 @@
 // docs/estimation_and_plant.md. It compares like with like: files of different references (another sample
 // time, another recording length, other /y_reference values at the common sample times) are refused with
 // exit code 2 and the reason; files of different models (SM against AM) are compared, and the output says
-// so first. Bad input exits with code 2 and a message naming the file.
+// so first. Exit codes (io/cli.h): 0 compared, 2 bad input (a message naming the file or flag).
 #include <gflags/gflags.h>
 
 #include <cmath>
@@ -17,6 +17,7 @@
 
 #include "core/config.h"
 #include "core/parameters.h"
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/h5_util.h"
 #include "io/trajectory.h"
@@ -33,7 +34,7 @@ DEFINE_double(measurement_shift, 0.072,
 namespace cms {
 namespace {
 
-constexpr int kExitBadInput = 2;
+constexpr int kExitBadInput = cli::kExitBadInput;
 const char* const kChannelNames[kNy] = {"f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z"};
 const char* const kChannelUnits[kNy] = {"m/s^2", "m/s^2", "m/s^2", "rad/s", "rad/s", "rad/s"};
 // Relative tolerance on the sample spacing of a uniformly sampled file (time stamps are sums or
@@ -45,31 +46,6 @@ constexpr double kTimeMatchTolerance = 1e-9;
 // Two references agree within rounding: both files hold the recording's float64 values as read, so
 // anything beyond a few ulps is another recording.
 constexpr double kReferenceTolerance = 1e-9;
-
-// gflags exits with code 1 on unknown flags or unparsable values; check first so that bad input exits 2.
-void CheckFlagsBeforeParsing(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    if (arg.size() < 2 || arg[0] != '-') throw InputError("unexpected argument '" + arg + "'");
-    arg = arg.substr(arg[1] == '-' ? 2 : 1);
-    const size_t equals = arg.find('=');
-    const std::string name = arg.substr(0, equals);
-    if (name == "help" || name == "helpshort" || name == "helpfull" || name == "version") continue;
-    gflags::CommandLineFlagInfo info;
-    if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) {
-      throw InputError("unknown flag --" + name + " (see --help)");
-    }
-    if (equals == std::string::npos) throw InputError("--" + name + " needs a value (--" + name + "=...)");
-    if (info.type == "double") {
-      const std::string value = arg.substr(equals + 1);
-      char* end = nullptr;
-      const double number = std::strtod(value.c_str(), &end);
-      if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(number)) {
-        throw InputError("--" + name + ": '" + value + "' is not a finite number");
-      }
-    }
-  }
-}
 
 // Uniform sample spacing of a trajectory with at least two rows.
 double SampleSpacing(const Trajectory& t, const std::string& path) {
@@ -312,9 +288,8 @@ int main(int argc, char** argv) {
       "compares a closed-loop run with an offline solution.\n"
       "  cms_compare --run=run.h5 --offline=offline.h5 [--config=cms.cfg]\n"
       "See docs/estimation_and_plant.md.");
+  if (!cms::cli::ParseFlags("cms_compare", &argc, &argv)) return cms::cli::kExitBadInput;
   try {
-    cms::CheckFlagsBeforeParsing(argc, argv);
-    gflags::ParseCommandLineFlags(&argc, &argv, true);
     return cms::Run();
   } catch (const cms::InputError& e) {
     std::cerr << "cms_compare: error: " << e.what() << "\n";
@@ -324,6 +299,6 @@ int main(int argc, char** argv) {
     return cms::kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "cms_compare: internal error: " << e.what() << "\n";
-    return 1;
+    return cms::cli::kExitFailed;
   }
 }

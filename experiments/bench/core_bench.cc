@@ -7,6 +7,7 @@
 
 #include "core/kinematics.h"
 #include "core/vibration.h"
+#include "experiments/bench/bench_main.h"
 
 namespace cms {
 namespace {
@@ -72,4 +73,4 @@ BENCHMARK(BM_AugmentedStageWithJacobian)->Arg(4)->Arg(1);
 }  // namespace
 }  // namespace cms
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) { return cms::bench::BenchmarkMain("cms_core_bench", argc, argv); }

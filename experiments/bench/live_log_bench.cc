@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "experiments/bench/bench_main.h"
 #include "online/live/live_log.h"
 
 namespace cms::live {
@@ -111,4 +112,4 @@ BENCHMARK(BM_WriterThroughput)->Arg(256)->Arg(1024)->Unit(benchmark::kMillisecon
 }  // namespace
 }  // namespace cms::live
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) { return cms::bench::BenchmarkMain("cms_live_log_bench", argc, argv); }

@@ -4,6 +4,8 @@
 // excitation run on that plant; and the excitation recipe (identification error against the
 // excitation's amplitude and length). Writes the tables between the markers of docs/identification.md.
 //   build/bin/cms_identify_mismatch --doc=docs/identification.md
+// Exit codes (io/cli.h): 0 written, 2 bad input (a --doc without the markers, not writable). A progress
+// line on stderr (--progress=false: none).
 #include <gflags/gflags.h>
 
 #include <array>
@@ -15,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/imu_import.h"
 #include "io/synthetic.h"
@@ -106,7 +109,10 @@ cms::VibrationIdentification IdentifyFromRun(const cms::Trajectory& run, const c
 }  // namespace
 
 int main(int argc, char** argv) {
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  gflags::SetUsageMessage(
+      "SM, nominal AM and identified AM on plants whose vibration differs from Table IV\n"
+      "  cms_identify_mismatch --doc=docs/identification.md [--quick]");
+  if (!cms::cli::ParseFlags("cms_identify_mismatch", &argc, &argv)) return cms::cli::kExitBadInput;
   // The doc is read when the tables are ready (it may be edited while the experiment runs).
   const auto read_doc = [](std::string* doc, size_t* begin, size_t* end) {
     std::ifstream in(FLAGS_doc);
@@ -124,7 +130,8 @@ int main(int argc, char** argv) {
   };
   std::string doc;
   size_t begin = 0, end = 0;
-  if (!read_doc(&doc, &begin, &end)) return 2;
+  if (!read_doc(&doc, &begin, &end)) return cms::cli::kExitBadInput;
+  cms::cli::Progress progress("cms_identify_mismatch");
 
   const cms::CmsParameters nominal = cms::DefaultParameters();
   const double ts = nominal.sample_time;
@@ -198,7 +205,7 @@ int main(int argc, char** argv) {
     md << "| " << r.name << " | " << reference.size() << " | "
        << (failure.empty() ? Fmt(100.0 * worst, "%.2f") + " %" : "failed: " + failure) << " | " << right << " of "
        << total << " | " << (failure.empty() ? Fmt(worst_nrmse, "%.4f") : "-") << " |\n";
-    std::fprintf(stderr, "recipe %s done\n", r.name.c_str());
+    if (progress.Due()) progress.Print("recipe %s done, %.0f s", r.name.c_str(), progress.Elapsed());
   }
   md << "\n";
 
@@ -273,18 +280,18 @@ int main(int argc, char** argv) {
       for (int c = 0; c < 6; ++c) real_table << " " << Fmt(rec[k].Rms(c) * (c < 3 ? 1.0 : 180.0 / M_PI)) << " |";
       real_table << "\n";
     }
-    std::fprintf(stderr, "plant %s done\n", pc.name.c_str());
+    if (progress.Due()) progress.Print("plant %s done, %.0f s", pc.name.c_str(), progress.Elapsed());
   }
   md << id_table.str() << "\n" << fy_table.str() << "\n" << real_table.str() << "\n";
 
-  if (!read_doc(&doc, &begin, &end)) return 2;
+  if (!read_doc(&doc, &begin, &end)) return cms::cli::kExitBadInput;
   const std::string updated = doc.substr(0, begin) + kBegin + "\n\n" + md.str() + doc.substr(end);
   std::ofstream out(FLAGS_doc);
   out << updated;
   if (!out) {
     std::fprintf(stderr, "cms_identify_mismatch: cannot write %s\n", FLAGS_doc.c_str());
-    return 2;
+    return cms::cli::kExitBadInput;
   }
   std::printf("%s", md.str().c_str());
-  return 0;
+  return cms::cli::kExitOk;
 }

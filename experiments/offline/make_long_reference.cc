@@ -4,12 +4,14 @@
 // reference has no step at the seams; --crossfade=0 gives the butt joints of the first benchmark
 // (experiments/offline/long_reference.h, docs/offline.md).
 //   make_long_reference --duration=332 --out=ref332.h5 [--crossfade=1]
+// Exit codes (io/cli.h): 0 written, 2 bad input.
 #include <gflags/gflags.h>
 
 #include <cstdio>
 #include <stdexcept>
 
 #include "experiments/offline/long_reference.h"
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/imu_import.h"
 #include "io/recording.h"
@@ -23,10 +25,17 @@ DEFINE_double(crossfade, 1.0,
 DEFINE_string(out, "", "output recording (.h5 or .csv)");
 
 int main(int argc, char** argv) {
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (FLAGS_out.empty() || !(FLAGS_duration > 0.0)) {
-    std::fprintf(stderr, "make_long_reference: --out and a positive --duration are required\n");
-    return 2;
+  gflags::SetUsageMessage(
+      "the bundled recording repeated to a given length\n"
+      "  make_long_reference --duration=332 --out=ref332.h5 [--crossfade=1]");
+  if (!cms::cli::ParseFlags("make_long_reference", &argc, &argv)) return cms::cli::kExitBadInput;
+  if (FLAGS_out.empty()) {
+    std::fprintf(stderr, "make_long_reference: --out=FILE.h5 is required\n");
+    return cms::cli::kExitBadInput;
+  }
+  if (!(FLAGS_duration > 0.0) || !(FLAGS_sample_time > 0.0) || !(FLAGS_crossfade >= 0.0)) {
+    std::fprintf(stderr, "make_long_reference: --duration and --sample_time must be > 0, --crossfade >= 0\n");
+    return cms::cli::kExitBadInput;
   }
   try {
     const cms::Recording one = cms::LoadBundledRecording(FLAGS_sample_time);
@@ -38,10 +47,10 @@ int main(int argc, char** argv) {
                 static_cast<long>(one.size()), r.numeric_attributes["crossfade"]);
   } catch (const cms::InputError& e) {
     std::fprintf(stderr, "make_long_reference: %s\n", e.what());
-    return 2;
+    return cms::cli::kExitBadInput;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "make_long_reference: %s\n", e.what());
-    return 2;
+    return cms::cli::kExitBadInput;
   }
-  return 0;
+  return cms::cli::kExitOk;
 }

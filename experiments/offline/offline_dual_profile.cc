@@ -6,6 +6,8 @@
 // stages), and the tracking residual there.
 //   offline_dual_profile --reference=ref332.h5 --max_iter=45 [--model=sm] [--period=1250]
 //                        [--csv=profile.csv]
+// Exit codes (io/cli.h): 0 profiled, 1 Ipopt returned no multipliers, 2 bad input. A progress line of
+// the solve on stderr (--progress=false: none).
 #include <gflags/gflags.h>
 #include <malloc.h>
 
@@ -13,10 +15,12 @@
 #include <cstdio>
 #include <limits>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "core/config.h"
 #include "core/parameters.h"
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/recording.h"
 #include "offline/offline_problem.h"
@@ -33,31 +37,50 @@ DEFINE_string(ipopt, "", "extra Ipopt options name=value,...");
 
 int main(int argc, char** argv) {
   mallopt(M_MMAP_MAX, 0);
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  gflags::SetUsageMessage(
+      "where along the recording the offline problem's dual infeasibility lives\n"
+      "  offline_dual_profile --reference=ref332.h5 --max_iter=45 [--model=sm] [--period=1250] [--csv=FILE]");
+  if (!cms::cli::ParseFlags("offline_dual_profile", &argc, &argv)) return cms::cli::kExitBadInput;
+  const auto bad_input = [](const std::string& message) {
+    std::fprintf(stderr, "offline_dual_profile: %s\n", message.c_str());
+    return cms::cli::kExitBadInput;
+  };
+  if (FLAGS_reference.empty()) return bad_input("--reference=REC.h5 is required");
+  if (FLAGS_max_iter < 0 || FLAGS_period < 1 || FLAGS_top < 0) {
+    return bad_input("--max_iter and --top must be >= 0, --period >= 1");
+  }
   try {
     cms::CmsParameters params = cms::LoadParameters("");
     params.stage_steps = 4;
-    const cms::Recording recording = cms::ReadRecording(FLAGS_reference);
     cms::OfflineOptions options;
     if (!cms::ParseOfflineModel(FLAGS_model, &options.model) ||
         !cms::ParseOfflineHessian(FLAGS_hessian, &options.hessian)) {
-      std::fprintf(stderr, "offline_dual_profile: bad --model or --hessian\n");
-      return 2;
+      return bad_input("--model=" + FLAGS_model + " or --hessian=" + FLAGS_hessian +
+                       ": expected sm or am, and gauss-newton, exact, lbfgs or hybrid");
     }
+    const cms::Recording recording = cms::ReadRecording(FLAGS_reference);
     options.max_iter = FLAGS_max_iter;
     std::string list = FLAGS_ipopt;
     while (!list.empty()) {
       const auto comma = list.find(',');
       const std::string item = list.substr(0, comma);
       const auto eq = item.find('=');
+      if (eq == std::string::npos || eq == 0) return bad_input("--ipopt: expected name=value, got '" + item + "'");
       options.ipopt_options.emplace_back(item.substr(0, eq), item.substr(eq + 1));
       list = comma == std::string::npos ? "" : list.substr(comma + 1);
+    }
+    const cms::cli::Progress progress("offline_dual_profile", 0.0);  // SolveOffline limits it to 1 s
+    if (progress.enabled()) {
+      options.progress = [&progress](const cms::OfflineProgress& p) {
+        progress.Print("iter %4d  objective %.6e  inf_du %.2e  %.1f s", p.iteration, p.objective,
+                       p.dual_infeasibility, p.elapsed);
+      };
     }
     const cms::OfflineSolution s = cms::SolveOffline(params, recording, options);
     std::printf("%s\n", s.summary.BriefReport().c_str());
     if (s.lambda.size() == 0) {
       std::fprintf(stderr, "offline_dual_profile: no multipliers\n");
-      return 1;
+      return cms::cli::kExitFailed;
     }
     const std::vector<cms::VecY> ref = cms::StageReference(params, recording, params.stage_steps);
     std::unique_ptr<cms::OfflineProblem> p = cms::MakeOfflineProblem(
@@ -125,13 +148,13 @@ int main(int argc, char** argv) {
     }
     if (!FLAGS_csv.empty()) {
       FILE* f = std::fopen(FLAGS_csv.c_str(), "w");
+      if (f == nullptr) return bad_input("--csv=" + FLAGS_csv + ": cannot write the file");
       std::fprintf(f, "stage,inf_du,weighted_residual\n");
       for (int k = 0; k <= K; ++k) std::fprintf(f, "%d,%.6e,%.6e\n", k, stage_inf[k], stage_res[k]);
       std::fclose(f);
     }
   } catch (const cms::InputError& e) {
-    std::fprintf(stderr, "offline_dual_profile: %s\n", e.what());
-    return 2;
+    return bad_input(e.what());
   }
-  return 0;
+  return cms::cli::kExitOk;
 }

@@ -2,6 +2,7 @@
 // closed loop (SM on the ideal plant, AM on the vibrating plant) with each RtiOptions::qp.warm_start,
 // printing the mean QP iterations, the feedback phase's median and p99, and the mean stage cost.
 //   cms_warm_start_study [--reference=REC.h5] [--models=sm,am]
+// Exit codes (io/cli.h): 0 printed, 2 bad input. A progress line on stderr (--progress=false: none).
 #include <gflags/gflags.h>
 
 #include <cstdio>
@@ -17,7 +18,15 @@ DEFINE_string(reference, "", "recording (default: the bundled 60 s city drive)")
 DEFINE_string(models, "sm,am", "which controller models: sm, am or sm,am");
 
 int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "the RTI controller's QP warm start compared on a recording\n"
+      "  cms_warm_start_study [--reference=REC.h5] [--models=sm,am]");
   if (!cms::cli::ParseFlags("cms_warm_start_study", &argc, &argv)) return cms::cli::kExitBadInput;
+  if (FLAGS_models != "sm" && FLAGS_models != "am" && FLAGS_models != "sm,am" && FLAGS_models != "am,sm") {
+    std::fprintf(stderr, "cms_warm_start_study: --models=%s: expected sm, am or sm,am\n", FLAGS_models.c_str());
+    return cms::cli::kExitBadInput;
+  }
+  cms::cli::Progress progress("cms_warm_start_study");
   try {
     const cms::CmsParameters p = cms::DefaultParameters();
     const cms::Recording r =
@@ -31,6 +40,14 @@ int main(int argc, char** argv) {
         o.model = am ? cms::ControllerModel::kAm : cms::ControllerModel::kSm;
         o.plant.kind = am ? cms::PlantKind::kVibration : cms::PlantKind::kIdeal;
         o.rti.qp.warm_start = ws;
+        if (progress.enabled()) {
+          o.progress = [&](int step, int total) {
+            if (progress.Due(step == total)) {
+              progress.Print("%s %s: step %d/%d, %.0f s", am ? "AM" : "SM", cms::qp::ToString(ws), step, total,
+                             progress.Elapsed());
+            }
+          };
+        }
         cms::ClosedLoopSummary s;
         cms::Trajectory t = cms::RunClosedLoop(p, r, o, &s);
         const cms::TimingStats f = cms::ComputeTimingStats(s.feedback_time_s);
@@ -42,5 +59,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cms_warm_start_study: %s\n", e.what());
     return cms::cli::kExitBadInput;
   }
-  return 0;
+  return cms::cli::kExitOk;
 }

@@ -6,22 +6,29 @@
 // Usage: cms_qp_bench [--repetitions=2000] [--long_repetitions=100] [--warm] [--dump=FILE.h5]
 //   --warm   also times the next RTI step's problem warm-started from the shifted solution
 //   --dump   writes the standard problems (and their solutions) in the docs/qp.md layout
+// Exit codes (io/cli.h): 0 timed, 1 the dump could not be written, 2 bad input.
+#include <gflags/gflags.h>
 #include <time.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <string>
 #include <vector>
 
+#include "io/cli.h"
 #include "online/qp/ocp_qp.h"
 #include "online/qp/riccati_ipm_solver.h"
 #include "online/qp/standard_problems.h"
 #ifdef CMS_QP_HAVE_HDF5
 #include "online/qp/qp_hdf5.h"
 #endif
+
+DEFINE_int32(repetitions, 2000, "solves of each N = 60 problem");
+DEFINE_int32(long_repetitions, 100, "solves of each N = 1000 problem");
+DEFINE_bool(warm, false, "also time the next RTI step's problem warm-started from the shifted solution");
+DEFINE_string(dump, "", "write the standard problems and their solutions to this HDF5 file (docs/qp.md layout)");
 
 namespace {
 
@@ -142,38 +149,26 @@ void Run(int N, int repetitions, const Args& args) {
 #endif
 }
 
-bool ParseArgs(int argc, char** argv, Args* args) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* name) -> const char* {
-      const std::size_t n = std::strlen(name);
-      return a.compare(0, n, name) == 0 ? a.c_str() + n : nullptr;
-    };
-    if (const char* v = value("--repetitions=")) {
-      args->repetitions = std::atoi(v);
-    } else if (const char* v = value("--long_repetitions=")) {
-      args->long_repetitions = std::atoi(v);
-    } else if (a == "--warm") {
-      args->warm = true;
-    } else if (const char* v = value("--dump=")) {
-      args->dump = v;
-    } else {
-      std::fprintf(stderr, "unknown argument %s\nusage: %s [--repetitions=2000] [--long_repetitions=100] [--warm] [--dump=FILE.h5]\n", argv[i], argv[0]);
-      return false;
-    }
-  }
-  return args->repetitions > 0 && args->long_repetitions > 0;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "times the structured QP solver on the standard problems (docs/qp.md)\n"
+      "  cms_qp_bench [--repetitions=2000] [--long_repetitions=100] [--warm] [--dump=FILE.h5]");
+  if (!cms::cli::ParseFlags("cms_qp_bench", &argc, &argv)) return cms::cli::kExitBadInput;
+  if (FLAGS_repetitions < 1 || FLAGS_long_repetitions < 1) {
+    std::fprintf(stderr, "cms_qp_bench: --repetitions and --long_repetitions must be >= 1\n");
+    return cms::cli::kExitBadInput;
+  }
   Args args;
-  if (!ParseArgs(argc, argv, &args)) return 2;
+  args.repetitions = FLAGS_repetitions;
+  args.long_repetitions = FLAGS_long_repetitions;
+  args.warm = FLAGS_warm;
+  args.dump = FLAGS_dump;
 #ifndef CMS_QP_HAVE_HDF5
   if (!args.dump.empty()) {
-    std::fprintf(stderr, "--dump needs the HDF5 export (not built)\n");
-    return 2;
+    std::fprintf(stderr, "cms_qp_bench: --dump needs the HDF5 export (not built)\n");
+    return cms::cli::kExitBadInput;
   }
 #endif
   Run<16>(60, args.repetitions, args);
@@ -188,7 +183,7 @@ int main(int argc, char** argv) {
       cms::qp::SaveOcpQps(args.dump, g_dump_qps, solutions);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "cms_qp_bench: %s\n", e.what());
-      return 1;
+      return cms::cli::kExitFailed;
     }
     std::printf("# wrote %zu problems to %s (groups N60_nx16, N60_nx22, N1000_nx16, N1000_nx22)\n",
                 g_dump_qps.size(), args.dump.c_str());

@@ -12,5 +12,5 @@ target_link_libraries(cms_identify_bin PRIVATE cms_identify cms_cli gflags)
 # Experiment (docs/identification.md): SM, nominal AM and identified AM on plants that differ from Table IV.
 if(TARGET cms_online)
   add_executable(cms_identify_mismatch ${PROJECT_SOURCE_DIR}/experiments/identify/identify_mismatch.cc)
-  target_link_libraries(cms_identify_mismatch PRIVATE cms_identify cms_online gflags)
+  target_link_libraries(cms_identify_mismatch PRIVATE cms_identify cms_online cms_cli gflags)
 endif()

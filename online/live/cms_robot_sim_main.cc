@@ -9,8 +9,8 @@
 // checked against Table II (position, velocity over one t_s, acceleration): the robot's own limit check.
 //   cms_robot_sim [--controller_host=127.0.0.1 --controller_port=49152] [--plant=ideal|vibration]
 //                 [--config=FILE] [--initial_q=q0,...,q7] [--duration=60] [--log=ROBOT.h5] [faults]
-// Exit codes: 0 normal end (duration reached, or SIGINT/SIGTERM), 1 stopped because of late answers or a
-// limit violation was seen, 2 bad input.
+// Exit codes (io/cli.h): 0 normal end (duration reached, or SIGINT/SIGTERM), 1 stopped because of late
+// answers or a limit violation was seen, 2 bad input.
 #include <gflags/gflags.h>
 
 #include <cmath>
@@ -25,6 +25,7 @@
 #include "core/config.h"
 #include "core/parameters.h"
 #include "io/atomic_write.h"
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/h5_util.h"
 #include "io/trajectory.h"
@@ -62,7 +63,7 @@ namespace {
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "cms_robot_sim: %s\n", message.c_str());
-  return 2;
+  return cms::cli::kExitBadInput;
 }
 
 std::vector<double> ParseNumbers(const std::string& text, char separator, const std::string& flag) {
@@ -155,8 +156,7 @@ int main(int argc, char** argv) {
       "[--initial_q=q0,...,q7] [--duration=S] [--max_late=N] [--log=ROBOT.h5] [--lose_fraction=F] "
       "[--late_answer_at=T:COUNT] [--garbage_at=T:COUNT] [--nan_position_at=T:COUNT] "
       "[--position_jump_at=T:DELTA] [--seed=N]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (argc > 1) return Fail(std::string("unexpected argument '") + argv[1] + "'");
+  if (!cms::cli::ParseFlags("cms_robot_sim", &argc, &argv)) return cms::cli::kExitBadInput;
 
   cms::CmsParameters params = cms::DefaultParameters();
   cms::PlantOptions plant_options;
@@ -433,5 +433,5 @@ int main(int argc, char** argv) {
       return Fail("cannot write " + FLAGS_log + ": " + e.getDetailMsg());
     }
   }
-  return (stopped_late || limit_violations > 0) ? 1 : 0;
+  return (stopped_late || limit_violations > 0) ? cms::cli::kExitFailed : cms::cli::kExitOk;
 }

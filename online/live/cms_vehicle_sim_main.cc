@@ -3,7 +3,7 @@
 // absolute times of CLOCK_MONOTONIC, to the controller.
 //   cms_vehicle_sim [--reference=REC.h5] [--controller_host=127.0.0.1 --controller_port=49153]
 //                   [--start_delay=S] [--end_flag=true] [--repeat_last=S] [--silence_at=T:S]
-// Exit codes: 0 done (or SIGINT/SIGTERM), 2 bad input.
+// Exit codes (io/cli.h): 0 done (or SIGINT/SIGTERM), 2 bad input.
 #include <gflags/gflags.h>
 
 #include <cmath>
@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "io/cli.h"
 #include "io/errors.h"
 #include "io/imu_import.h"
 #include "io/recording.h"
@@ -35,7 +36,7 @@ namespace {
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "cms_vehicle_sim: %s\n", message.c_str());
-  return 2;
+  return cms::cli::kExitBadInput;
 }
 
 struct Silence {
@@ -67,8 +68,7 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "cms_vehicle_sim [--reference=REC.h5] [--controller_host=H --controller_port=P] [--start_delay=S] "
       "[--end_flag=true] [--repeat_last=S] [--silence_at=T:S]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  if (argc > 1) return Fail(std::string("unexpected argument '") + argv[1] + "'");
+  if (!cms::cli::ParseFlags("cms_vehicle_sim", &argc, &argv)) return cms::cli::kExitBadInput;
 
   cms::Recording recording;
   std::vector<Silence> silences;

@@ -12,7 +12,7 @@ endif()
 # Benchmark of the standard problems (source in experiments/qp/, built here so that the target exists
 # without an experiments/CMakeLists.txt).
 add_executable(cms_qp_bench ${CMAKE_CURRENT_SOURCE_DIR}/../../experiments/qp/cms_qp_bench.cc)
-target_link_libraries(cms_qp_bench PRIVATE cms_qp cms_options)
+target_link_libraries(cms_qp_bench PRIVATE cms_qp cms_options cms_cli gflags)
 if(TARGET cms_qp_hdf5)
   target_link_libraries(cms_qp_bench PRIVATE cms_qp_hdf5)
   target_compile_definitions(cms_qp_bench PRIVATE CMS_QP_HAVE_HDF5)
