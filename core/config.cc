@@ -167,6 +167,7 @@ void ApplyConfig(ConfigFile& config, CmsParameters* p) {
   take_double("sample_time", &p->sample_time);
   take_int("stage_steps", &p->stage_steps, kMaxStageSteps);
   take_int("horizon", &p->horizon, kMaxHorizon);
+  take_int("fine_stages", &p->fine_stages, kMaxHorizon);
   take_dh("dh_a", [](DhRow& r) -> double& { return r.a; });
   take_dh("dh_d", [](DhRow& r) -> double& { return r.d; });
   take_dh("dh_alpha", [](DhRow& r) -> double& { return r.alpha; });

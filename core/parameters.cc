@@ -86,6 +86,9 @@ void ValidateParameters(const CmsParameters& p) {
   RequirePositive(p.sample_time, "sample_time");
   if (p.stage_steps < 1) throw ConfigError("parameter 'stage_steps' must be >= 1");
   if (p.horizon < 1) throw ConfigError("parameter 'horizon' must be >= 1");
+  if (p.fine_stages < 0 || p.fine_stages > p.horizon) {
+    throw ConfigError("parameter 'fine_stages' must be in [0, horizon]");
+  }
   for (int i = 0; i < kNumDhAxes; ++i) {
     const DhRow& r = p.dh[i];
     if (!std::isfinite(r.a) || !std::isfinite(r.d) || !std::isfinite(r.alpha) ||

@@ -42,6 +42,9 @@ struct CmsParameters {
   double sample_time = 0.012;  // t_s
   int stage_steps = 4;         // m, stage length T = m t_s
   int horizon = 60;            // N
+  // docs/online.md, "Stage grid" (online only): the first fine_stages of the N stages are one sample
+  // t_s long, the others m t_s; 0 is the paper's uniform grid t0 + k T.
+  int fine_stages = 0;
 
   // docs/model.md, "Frames and signs": kinematics.
   std::array<DhRow, kNumDhAxes> dh;  // Table I
@@ -71,6 +74,14 @@ struct CmsParameters {
 
   // The stage length T = m t_s.
   double stage_time() const { return stage_steps * sample_time; }
+  // The online stage grid: samples t_s from the start of stage 0 to the start of stage k (0 <= k <= N),
+  // and the samples of stage k.
+  int stage_offset(int k) const {
+    return k <= fine_stages ? k : fine_stages + (k - fine_stages) * stage_steps;
+  }
+  int steps_of_stage(int k) const { return k < fine_stages ? 1 : stage_steps; }
+  // The online prediction horizon, t_s stage_offset(N) [s].
+  double horizon_time() const { return stage_offset(horizon) * sample_time; }
   // Upright rest value of the specific force f0 = (0, 0, -|g|) (docs/model.md, "Vibration model").
   Vec3 rest_specific_force() const { return Vec3(0.0, 0.0, -gravity.norm()); }
   // x_neut = [q_neutral; 0].

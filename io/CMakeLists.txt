@@ -10,6 +10,7 @@ add_library(cms_io
   signal_filter.cc
   synthetic.cc
   trajectory.cc
+  vehicle_maneuver.cc
 )
 if(TARGET hdf5::hdf5_cpp)
   target_link_libraries(cms_io PUBLIC cms_options hdf5::hdf5_cpp hdf5::hdf5)

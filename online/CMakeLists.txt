@@ -10,7 +10,8 @@ add_library(cms_online
   measurement_guard.cc
   supervisor.cc
   control_cycle.cc
-  closed_loop.cc)
+  closed_loop.cc
+  presets.cc)
 target_link_libraries(cms_online PUBLIC cms_core cms_qp cms_qp_hdf5 cms_io cms_online_components)
 
 add_executable(cms_online_bin cms_online_main.cc)

@@ -111,15 +111,15 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     }
     if (!stale) {
       last_fresh = i;
-      for (int k = 0; k <= N; ++k) preview[k] = ReferenceAt(reference, i + k * m);
+      for (int k = 0; k <= N; ++k) preview[k] = ReferenceAt(reference, i + params.stage_offset(k));
     }
     if (options.track_warm_start_states && options.warm_start != nullptr) {
       auto& x_ref = controller.mutable_state_reference();
       for (int k = 0; k <= N; ++k) {
-        x_ref[k] = OfflineStateAt(*options.warm_start, static_cast<double>(i) / m + k);
+        x_ref[k] = OfflineStateAt(*options.warm_start, static_cast<double>(i + params.stage_offset(k)) / m);
       }
     }
-    cycle.Prepare();
+    cycle.Prepare(&preview);
     PlantMeasurement meas = plant.Measure();
     if (nan_measurement) {
       meas.q.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -336,20 +336,26 @@ void CheckWarmStart(const CmsParameters& params, const Recording& reference, con
 }
 
 template <typename Model>
-PlanStart<Model> PlanAsWorkingTrajectory(const Trajectory& plan, int N) {
+PlanStart<Model> PlanAsWorkingTrajectory(const Trajectory& plan, const CmsParameters& params) {
   using State = typename Model::State;
+  const int N = params.horizon;
+  const int m = params.stage_steps;
   PlanStart<Model> start;
   start.x.assign(N + 1, State::Zero());
   start.u.assign(N, VecU::Zero());
   const int rows = static_cast<int>(plan.time.size());
   for (int k = 0; k <= N; ++k) {
-    start.x[k].template head<kNx>() = OfflineStateAt(plan, k);
-    if (k < N) start.u[k] = plan.u.row(std::min(k, rows - 1)).transpose();
+    // Stage k of the online grid starts stage_offset(k) / m stages of the plan in.
+    const int offset = params.stage_offset(k);
+    start.x[k].template head<kNx>() = OfflineStateAt(plan, static_cast<double>(offset) / m);
+    if (k < N) start.u[k] = plan.u.row(std::min(offset / m, rows - 1)).transpose();
   }
   return start;
 }
-template PlanStart<PlainStageModel> PlanAsWorkingTrajectory<PlainStageModel>(const Trajectory&, int);
-template PlanStart<AugmentedStageModel> PlanAsWorkingTrajectory<AugmentedStageModel>(const Trajectory&, int);
+template PlanStart<PlainStageModel> PlanAsWorkingTrajectory<PlainStageModel>(const Trajectory&,
+                                                                             const CmsParameters&);
+template PlanStart<AugmentedStageModel> PlanAsWorkingTrajectory<AugmentedStageModel>(const Trajectory&,
+                                                                                     const CmsParameters&);
 
 ControllerModel ParseControllerModel(const std::string& text) {
   std::string t = text;

@@ -122,19 +122,20 @@ Trajectory RunClosedLoop(const CmsParameters& params, const Recording& reference
 // Checks that an offline solution fits a reference as a warm start: at least 2 finite rows, a first state
 // within the limits, the controller's stage time, the reference's span. Throws InputError.
 void CheckWarmStart(const CmsParameters& params, const Recording& reference, const Trajectory& warm_start);
-// An offline plan as a working trajectory of horizon N: its states at stages 0..N (interpolated, held
-// past its end) and its inputs. Allocates: build it outside the real-time path.
+// An offline plan (stage time m t_s) as a working trajectory on the online stage grid of params: its
+// states at the starts of stages 0..N (interpolated, held past its end) and its inputs there.
+// Allocates: build it outside the real-time path.
 template <typename Model>
 struct PlanStart {
   std::vector<typename Model::State> x;
   std::vector<VecU> u;
 };
 template <typename Model>
-PlanStart<Model> PlanAsWorkingTrajectory(const Trajectory& plan, int horizon);
+PlanStart<Model> PlanAsWorkingTrajectory(const Trajectory& plan, const CmsParameters& params);
 // Starts the controller's working trajectory on an offline plan (PlanAsWorkingTrajectory).
 template <typename Model>
 void StartOnPlan(const Trajectory& plan, RtiController<Model>* controller) {
-  const PlanStart<Model> start = PlanAsWorkingTrajectory<Model>(plan, controller->horizon());
+  const PlanStart<Model> start = PlanAsWorkingTrajectory<Model>(plan, controller->params());
   controller->SetWorkingTrajectory(start.x, start.u);
 }
 

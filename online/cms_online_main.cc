@@ -20,6 +20,7 @@
 #include "io/errors.h"
 #include "io/imu_import.h"
 #include "online/closed_loop.h"
+#include "online/presets.h"
 
 DEFINE_string(reference, "", "reference Recording (.h5 or .csv); default: the bundled real recording");
 DEFINE_string(out, "", "output Trajectory file (.h5)");
@@ -27,6 +28,7 @@ DEFINE_string(model, "sm", "controller model: sm (plain) or am (with the vibrati
 DEFINE_string(plant, "ideal", "simulated plant: ideal or vibration");
 DEFINE_string(warm_start, "", "offline solution (cms_offline) of the same recording to start from");
 DEFINE_bool(track_warm_start, false, "track the warm start's states instead of x_neutral");
+DEFINE_string(preset, "default", "controller setup before --config: default or paper (docs/online.md, \"Presets\")");
 DEFINE_string(config, "", "parameter file (core keys, kalman.*, plant.*, guard.*, supervisor.*, cycle.*, rti.*, qp_dump.*)");
 DEFINE_string(fault, "",
               "inject a fault, KIND@TIME[:COUNT] (repeatable, or comma-separated): KIND one of "
@@ -96,6 +98,10 @@ int main(int argc, char** argv) {
   cms::Recording reference;
   cms::Trajectory warm_start;
   try {
+    options.cycle.rti = options.rti;
+    options.cycle.kalman = options.kalman;
+    cms::ApplyPreset(FLAGS_preset, &params, &options.cycle);
+    options.rti = options.cycle.rti;
     if (!FLAGS_config.empty()) {
       cms::ConfigFile config = cms::ConfigFile::Load(FLAGS_config);
       cms::ApplyConfig(config, &params);

@@ -68,6 +68,29 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
   weights("rti.state_tracking_w_q", &options->rti.state_tracking_w_q);
   weights("rti.command_resolution", &options->rti.command_resolution);
   weights("rti.state_tracking_w_v", &options->rti.state_tracking_w_v);
+  const std::string advanced = "rti.advanced_step";
+  if (config.Has(advanced)) {
+    const double v = config.TakeScalar(advanced);
+    if (v != 0.0 && v != 1.0) throw ConfigError(config.Where(advanced) + ": key '" + advanced + "' must be 0 or 1");
+    options->rti.feedback_phase = v == 1.0 ? FeedbackPhase::kPredictor : FeedbackPhase::kQp;
+  }
+  count("rti.max_sqp_iterations", 1, &options->rti.max_sqp_iterations);
+  const std::string warm = "rti.qp_warm_start";
+  if (config.Has(warm)) {
+    const double v = config.TakeScalar(warm);
+    if (v != 0.0 && v != 1.0 && v != 2.0) {
+      throw ConfigError(config.Where(warm) + ": key '" + warm + "' must be 0 (cold), 1 (primal) or 2 (primal-dual)");
+    }
+    options->rti.qp.warm_start = v == 0.0 ? qp::WarmStart::kCold
+                                 : v == 1.0 ? qp::WarmStart::kPrimal
+                                            : qp::WarmStart::kPrimalDual;
+  }
+  const std::string budget = "rti.preparation_budget";
+  if (config.Has(budget)) {
+    const double v = config.TakeScalar(budget);
+    if (!(v >= 0.0)) throw ConfigError(config.Where(budget) + ": key '" + budget + "' must be >= 0");
+    options->rti.preparation_budget_s = v;
+  }
   const std::string interval = "qp_dump.min_interval";
   if (config.Has(interval)) {
     const double v = config.TakeScalar(interval);
@@ -111,11 +134,17 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
 }
 
 template <typename Model>
-void ControlCycle<Model>::Prepare() {
-  const TrackingMode mode = supervisor_.state() == SupervisorState::kCueing ? TrackingMode::kOutput
-                                                                           : TrackingMode::kState;
+void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
+  const bool cueing = supervisor_.state() == SupervisorState::kCueing;
+  const TrackingMode mode = cueing ? TrackingMode::kOutput : TrackingMode::kState;
   if (controller_.tracking_mode() != mode) controller_.SetTrackingMode(mode);
-  if (RunsController(supervisor_.state())) controller_.Prepare();
+  if (!RunsController(supervisor_.state())) return;
+  if (options_.rti.feedback_phase == FeedbackPhase::kPredictor && (!cueing || preview != nullptr)) {
+    // The filter has predicted the next sample at the end of Step(): the QP is solved for it.
+    controller_.Prepare(kalman_.state(), cueing ? *preview : rest_preview_);
+    return;
+  }
+  controller_.Prepare();
 }
 
 template <typename Model>

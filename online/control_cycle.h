@@ -10,7 +10,8 @@
 //      by the supervisor and, if a dump directory is set, kept for writing to HDF5;
 //   4. in the other states (hold, fault_braking, fault_hold) the controller brakes, with no QP;
 //   5. the filter predicts with the command's acceleration.
-// Prepare() runs the controller's preparation for the next cycle.
+// Prepare() runs the controller's preparation for the next cycle (with the advanced step, the QP for the
+// filter's prediction; Step() then only corrects it, docs/online.md).
 //
 // Real time: Prepare() and Step() never allocate (tests/online/control_cycle_test.cc). Writing a kept
 // QP (WritePendingQpDump) allocates and does file I/O: call it outside the cycle.
@@ -54,7 +55,8 @@ struct ControlCycleOptions {
 // supervisor.max_consecutive_bad_datagrams, supervisor.reference_timeout, guard.* (measurement guard),
 // kalman.* (state estimator), cycle.neutral_position_tolerance, cycle.rest_velocity_tolerance,
 // rti.brake_deceleration_fraction, rti.state_tracking_w_q (8), rti.state_tracking_w_v (8),
-// rti.command_resolution (8),
+// rti.command_resolution (8), rti.advanced_step (0: FeedbackPhase::kQp, 1: kPredictor),
+// rti.max_sqp_iterations, rti.preparation_budget (s), rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
 // qp_dump.min_interval, qp_dump.max_files. Throws ConfigError naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
 
@@ -93,7 +95,11 @@ class ControlCycle {
   // allocates; throws std::invalid_argument if x_initial is not finite.
   void Restart(const VecX& x_initial, SupervisorState initial);
 
-  void Prepare();
+  // The controller's preparation for the next cycle. preview: that cycle's reference (as
+  // CycleInput::preview), for the advanced step (FeedbackPhase::kPredictor), which solves the QP here
+  // for the filter's prediction; without it the QP waits for Step(). Startup and washout track the
+  // rest reference either way.
+  void Prepare(const std::vector<VecY>* preview = nullptr);
   CycleOutput Step(const CycleInput& input);
 
   // Supervisor events from outside the cycle (allocation-free).

@@ -33,12 +33,21 @@ class PlainStageModel {
   PlainStageModel(const CmsParameters& params, int stage_steps)
       : params_(params),
         A_m_(StageTransitionA(params.sample_time, stage_steps)),
-        B_m_(StageTransitionB(params.sample_time, stage_steps)) {}
+        B_m_(StageTransitionB(params.sample_time, stage_steps)),
+        A_1_(StageTransitionA(params.sample_time, 1)),
+        B_1_(StageTransitionB(params.sample_time, 1)) {}
 
+  // A stage of m samples.
   void Linearize(const State& x, const VecU& u, LinearizedStage<kNx>* out) const {
-    out->x_next = A_m_ * x + B_m_ * u;
-    out->A = A_m_;
-    out->B = B_m_;
+    Linearize(x, u, /*one_sample=*/false, out);
+  }
+  // A stage of m samples, or of one sample (the fine stages of the online grid).
+  void Linearize(const State& x, const VecU& u, bool one_sample, LinearizedStage<kNx>* out) const {
+    const MatXX& A = one_sample ? A_1_ : A_m_;
+    const MatXU& B = one_sample ? B_1_ : B_m_;
+    out->x_next = A * x + B * u;
+    out->A = A;
+    out->B = B;
     OutputJacobian J;
     out->y = InertialOutputWithJacobian(params_, x, u, &J);
     out->C_x = J.leftCols<kNx>();
@@ -58,6 +67,8 @@ class PlainStageModel {
   CmsParameters params_;
   MatXX A_m_;
   MatXU B_m_;
+  MatXX A_1_;
+  MatXU B_1_;
 };
 
 class AugmentedStageModel {
@@ -69,10 +80,15 @@ class AugmentedStageModel {
   AugmentedStageModel(const CmsParameters& params, int stage_steps)
       : stage_(params, stage_steps), sample_(params, 1) {}
 
+  // A stage of m samples.
   void Linearize(const State& x, const VecU& u, LinearizedStage<kNxAug>* out) const {
+    Linearize(x, u, /*one_sample=*/false, out);
+  }
+  // A stage of m samples, or of one sample (the fine stages of the online grid).
+  void Linearize(const State& x, const VecU& u, bool one_sample, LinearizedStage<kNxAug>* out) const {
     StageJacobian d_next;
     AugOutputJacobian d_y;
-    stage_.Stage(x, u, &out->x_next, &d_next, &out->y, &d_y);
+    (one_sample ? sample_ : stage_).Stage(x, u, &out->x_next, &d_next, &out->y, &d_y);
     out->A = d_next.leftCols<kNxAug>();
     out->B = d_next.rightCols<kNu>();
     out->C_x = d_y.leftCols<kNxAug>();

@@ -47,11 +47,23 @@ bool RtiOptions::IsValid(std::string* why) const {
     if (why) *why = "command_resolution must be finite and >= 0";
     return false;
   }
+  if (max_sqp_iterations < 1 || !(preparation_budget_s >= 0.0) || !std::isfinite(preparation_budget_s)) {
+    if (why) *why = "max_sqp_iterations must be >= 1 and preparation_budget_s finite and >= 0";
+    return false;
+  }
   if (!(brake_deceleration_fraction > 0.0 && brake_deceleration_fraction <= 1.0)) {
     if (why) *why = "brake_deceleration_fraction must be in (0, 1]";
     return false;
   }
   return true;
+}
+
+const char* ToString(FeedbackPhase phase) {
+  switch (phase) {
+    case FeedbackPhase::kQp: return "qp";
+    case FeedbackPhase::kPredictor: return "predictor";
+  }
+  return "unknown";
 }
 
 const char* ToString(RtiStatus status) {
@@ -96,6 +108,9 @@ RtiController<Model>::RtiController(const CmsParameters& params, const RtiOption
   gain_u_.assign(N_, Eigen::Matrix<double, kNu, kNy>::Zero());
   q_base_.assign(N_ + 1, Eigen::Matrix<double, NX, 1>::Zero());
   r_base_.assign(N_, VecU::Zero());
+  predicted_reference_.assign(N_ + 1, VecY::Zero());
+  dq_.assign(N_ + 1, Eigen::Matrix<double, NX, 1>::Zero());
+  dr_.assign(N_, VecU::Zero());
   State x0 = State::Zero();
   x0.template head<kNx>() = params_.x_neutral();
   Reset(x0);
@@ -219,19 +234,24 @@ template <typename Model>
 void RtiController<Model>::ShiftWorkingTrajectory() {
   for (int k = 0; k < N_; ++k) x_bar_[k] = model_.StepOneSample(x_bar_[k], u_bar_[k]);
   x_bar_[N_] = model_.StepOneSample(x_bar_[N_], VecU::Zero());
-  const double w_next = 1.0 / m_;
-  for (int k = 0; k + 1 < N_; ++k) u_bar_[k] = (1.0 - w_next) * u_bar_[k] + w_next * u_bar_[k + 1];
+  for (int k = 0; k + 1 < N_; ++k) {
+    const double w_next = 1.0 / params_.steps_of_stage(k);
+    u_bar_[k] = (1.0 - w_next) * u_bar_[k] + w_next * u_bar_[k + 1];
+  }
 }
 
 template <typename Model>
 void RtiController<Model>::Prepare() {
   const auto start = Clock::now();
+  predicted_ = false;
   if (needs_shift_) {
     ShiftWorkingTrajectory();
     needs_shift_ = false;
   }
   const AxisLimits& lim = params_.limits;
-  const double s = 1.0 / N_;  // eq. (11): (1/N) sum_k l_k + l_N
+  // eq. (11): (1/N) sum_k l_k + l_N; on a grid with fine stages each stage counts by its length, so
+  // that the sum stays the time average (1/N on the uniform grid).
+  const double horizon_samples = params_.stage_offset(N_);
   const VecY wy2 = w_y_.cwiseAbs2();
   VecX wx2;
   wx2 << w_q_.cwiseAbs2(), w_v_.cwiseAbs2();
@@ -243,15 +263,21 @@ void RtiController<Model>::Prepare() {
   VecX x_min, x_max;
   x_min << lim.q_min, -lim.v_max;
   x_max << lim.q_max, lim.v_max;
+  // N_tight counts stages of m t_s: on a grid with fine stages the tightening follows the time.
   const int n_tight = tightening_steps_;
   const auto tightening = [&](int k) {
-    return n_tight > 0 ? params_.tightening_alpha * std::min(k, n_tight) / (2.0 * n_tight) : 0.0;
+    const double stages = static_cast<double>(params_.stage_offset(k)) / m_;
+    return n_tight > 0 ? params_.tightening_alpha * std::min(stages, static_cast<double>(n_tight)) /
+                             (2.0 * n_tight)
+                       : 0.0;
   };
 
   for (int k = 0; k < N_; ++k) {
     const State& x = x_bar_[k];
     const VecU& u = u_bar_[k];
-    model_.Linearize(x, u, &lin_);
+    const int steps = params_.steps_of_stage(k);
+    const double s = steps / horizon_samples;
+    model_.Linearize(x, u, /*one_sample=*/steps == 1, &lin_);
     const Eigen::Matrix<double, kNy, NX> WC_x = wy2.asDiagonal() * lin_.C_x;
     const Eigen::Matrix<double, kNy, kNu> WC_u = wy2.asDiagonal() * lin_.C_u;
     auto& Q = qp_.Q[k];
@@ -304,25 +330,12 @@ void RtiController<Model>::Prepare() {
 }
 
 template <typename Model>
-RtiCommand RtiController<Model>::Feedback(const State& x0_estimate,
-                                          const std::vector<VecY>& reference) {
-  if (static_cast<int>(reference.size()) < N_) {
-    throw std::invalid_argument("RtiController::Feedback: reference needs N + 1 stage values");
-  }
-  if (!InputsAreFinite(x0_estimate, reference)) {
-    // The controller guard: never a NaN inside the solver.
-    RtiCommand command = Brake(x0_estimate);
-    last_.status = RtiStatus::kNonFiniteInput;
-    ++summary_.non_finite_inputs;
-    return command;
-  }
-  if (!prepared_) Prepare();
-  const auto start = Clock::now();
+bool RtiController<Model>::SolveQp(const State& x0, const std::vector<VecY>& reference) {
   for (int k = 0; k < N_; ++k) {
     qp_.q[k].noalias() = q_base_[k] + gain_x_[k] * reference[k];
     qp_.r[k].noalias() = r_base_[k] + gain_u_[k] * reference[k];
   }
-  qp_.FixInitialState(x0_estimate - x_bar_[0]);  // initial value embedding
+  qp_.FixInitialState(x0 - x_bar_[0]);  // initial value embedding
   if (options_.qp.warm_start != qp::WarmStart::kCold) {
     // The previous solution is already in the working trajectory: the increments start at zero, and
     // (kPrimalDual) the multipliers are the previous step's, unless the plan was replaced since (a
@@ -352,14 +365,114 @@ RtiCommand RtiController<Model>::Feedback(const State& x0_estimate,
   bool finite = true;
   for (int k = 0; k < N_ && finite; ++k) finite = solution_.x[k].allFinite() && solution_.u[k].allFinite();
   finite = finite && solution_.x[N_].allFinite();
-
   last_.qp_status = qp_status;
   last_.qp_iterations = qs.iterations;
   last_.qp_objective = qs.objective;
   duals_valid_ = accept && finite;
-  if (accept && finite) {
+  return accept && finite;
+}
+
+template <typename Model>
+void RtiController<Model>::WaitInjectedDelay(Clock::time_point since) const {
+  while (Seconds(since) < iteration_delay_s_) {
+  }
+}
+
+template <typename Model>
+void RtiController<Model>::Prepare(const VecX& x0_axes_predicted, const std::vector<VecY>& reference) {
+  const auto start = Clock::now();
+  Prepare();
+  predictor_usable_ = true;
+  if (options_.feedback_phase != FeedbackPhase::kPredictor) return;
+  const State x0 = Model::FromAxisState(x0_axes_predicted, x_bar_[0]);
+  if (static_cast<int>(reference.size()) < N_ + 1 || !InputsAreFinite(x0, reference)) return;
+  const auto iteration_start = Clock::now();
+  predicted_accepted_ = SolveQp(x0, reference);
+  WaitInjectedDelay(iteration_start);
+  int iterations = 1;
+  int qp_iterations = last_.qp_iterations;
+  double last_iteration_s = Seconds(iteration_start);
+  while (predicted_accepted_ && iterations < options_.max_sqp_iterations &&
+         Seconds(start) + last_iteration_s <= options_.preparation_budget_s) {
+    // A further Gauss-Newton iteration for the same predicted state: take the step, linearise there,
+    // solve again. Its increments are relative to the new working trajectory.
+    const auto next_start = Clock::now();
     for (int k = 0; k <= N_; ++k) x_bar_[k] += solution_.x[k];
     for (int k = 0; k < N_; ++k) u_bar_[k] += solution_.u[k];
+    Prepare();
+    predicted_accepted_ = SolveQp(x0, reference);
+    qp_iterations += last_.qp_iterations;
+    if (!predicted_accepted_) {
+      // The plan keeps the accepted steps; this one is dropped.
+      for (auto& x : solution_.x) x.setZero();
+      for (auto& u : solution_.u) u.setZero();
+      predicted_accepted_ = true;
+      predictor_usable_ = false;
+    }
+    WaitInjectedDelay(next_start);
+    last_iteration_s = Seconds(next_start);
+    ++iterations;
+  }
+  last_.qp_iterations = qp_iterations;
+  last_.sqp_iterations = iterations;
+  x0_predicted_ = x0;
+  for (int k = 0; k <= N_; ++k) predicted_reference_[k] = reference[k];
+  predicted_ = true;
+  last_.preparation_time_s = Seconds(start);
+}
+
+template <typename Model>
+RtiCommand RtiController<Model>::Feedback(const State& x0_estimate,
+                                          const std::vector<VecY>& reference) {
+  if (static_cast<int>(reference.size()) < N_) {
+    throw std::invalid_argument("RtiController::Feedback: reference needs N + 1 stage values");
+  }
+  if (!InputsAreFinite(x0_estimate, reference)) {
+    // The controller guard: never a NaN inside the solver.
+    RtiCommand command = Brake(x0_estimate);
+    last_.status = RtiStatus::kNonFiniteInput;
+    ++summary_.non_finite_inputs;
+    return command;
+  }
+  const auto start = Clock::now();
+  VecU du0 = VecU::Zero();
+  bool accepted = false;
+  last_.predicted = false;
+  if (prepared_ && predicted_) {
+    // Advanced step: the QP was solved for x0_predicted_ and predicted_reference_; correct its first
+    // input to first order for what has changed since.
+    accepted = predicted_accepted_;
+    if (accepted) {
+      bool reference_changed = false;
+      for (int k = 0; k < N_; ++k) {
+        const VecY d = reference[k] - predicted_reference_[k];
+        reference_changed = reference_changed || !d.isZero(0.0);
+        dq_[k].noalias() = gain_x_[k] * d;
+        dr_[k].noalias() = gain_u_[k] * d;
+      }
+      dq_[N_].setZero();  // l_N has no reference term (eq. 13)
+      const bool ok = predictor_usable_ && solver_.PredictInitialInput(
+          qp_, x0_estimate - x0_predicted_, reference_changed ? &dq_ : nullptr,
+          reference_changed ? &dr_ : nullptr, &du0);
+      if (!ok || !du0.allFinite()) du0.setZero();
+    }
+    last_.predicted = true;
+  } else {
+    if (!prepared_) Prepare();
+    accepted = SolveQp(x0_estimate, reference);
+    last_.sqp_iterations = 1;
+  }
+  const RtiCommand command = Apply(accepted, x0_estimate, du0);
+  last_.feedback_time_s = Seconds(start);
+  return command;
+}
+
+template <typename Model>
+RtiCommand RtiController<Model>::Apply(bool accepted, const State& x0_estimate, const VecU& du0) {
+  if (accepted) {
+    for (int k = 0; k <= N_; ++k) x_bar_[k] += solution_.x[k];
+    for (int k = 0; k < N_; ++k) u_bar_[k] += solution_.u[k];
+    u_bar_[0] += du0;
     last_.status = RtiStatus::kOk;
   } else {
     // Follow the previous plan (shifted in Prepare), from the state we are really in.
@@ -374,10 +487,10 @@ RtiCommand RtiController<Model>::Feedback(const State& x0_estimate,
   const RtiCommand command = Command(u_bar_[0] + (v0 - v_cmd) / ts, x0_estimate);
   u_bar_[0] = command.acceleration;
   ++summary_.steps;
-  summary_.qp_iteration_total += qs.iterations;
+  summary_.qp_iteration_total += last_.qp_iterations;
   prepared_ = false;
+  predicted_ = false;
   needs_shift_ = true;
-  last_.feedback_time_s = Seconds(start);
   return command;
 }
 

@@ -33,6 +33,7 @@
 // (tests/online/rti_controller_test.cc proves it).
 #pragma once
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -43,8 +44,26 @@
 
 namespace cms {
 
+// Where the QP is solved (docs/online.md, "Advanced-step feedback").
+enum class FeedbackPhase {
+  kQp,         // the paper's RTI: Feedback() embeds the estimate and solves the QP
+  kPredictor,  // advanced step: Prepare(x0_predicted, reference) solves the QP for the state the
+               // estimator predicts; Feedback() corrects its first input to first order for the
+               // estimate and the reference it is given (the solver's tangential predictor)
+};
+const char* ToString(FeedbackPhase phase);
+
 struct RtiOptions {
   qp::SolverOptions qp;
+  // The default: the QP in the preparation (the answer latency is the predictor's, ~0.02 ms against
+  // the QP's ~2 ms for AM; the closed-loop cost is the paper's RTI's within 1 %, docs/online.md).
+  FeedbackPhase feedback_phase = FeedbackPhase::kPredictor;
+  // FeedbackPhase::kPredictor: up to this many Gauss-Newton iterations (linearise, solve) in one
+  // preparation, for the same predicted state; a further one starts only if the preparation, with one
+  // more iteration as long as the last, stays within preparation_budget_s (deadline-aware: the answer
+  // never waits for them, they improve the plan it is taken from).
+  int max_sqp_iterations = 1;
+  double preparation_budget_s = 0.006;
   // Accept a QP that stopped at its iteration limit if its residuals are below these (an RTI
   // step needs a good direction, not a converged one); otherwise it is a failure.
   double accept_max_iterations_residual = 1e-4;
@@ -94,6 +113,10 @@ struct RtiStepStats {
   double feedback_time_s = 0.0;
   double qp_objective = 0.0;
   bool command_limited = false;  // the safety filter changed the QP's acceleration
+  // FeedbackPhase::kPredictor: the QP was solved in the preparation and Feedback() only corrected it
+  // (false when Feedback() had to solve it: no prediction, or the weights changed since).
+  bool predicted = false;
+  int sqp_iterations = 0;  // Gauss-Newton iterations of the QP that fed back
 };
 
 struct RtiSummary {
@@ -143,6 +166,11 @@ class RtiController {
   std::vector<VecX>& mutable_state_reference() { return x_reference_; }
 
   void Prepare();
+  // FeedbackPhase::kPredictor: Prepare(), then the QP for the initial state whose axis part is
+  // x0_axes_predicted (the estimator's prediction for the next sample; the vibration state is the
+  // shifted plan's) and the reference y_hat at the N + 1 stage times. With FeedbackPhase::kQp, or if
+  // an input is not finite, it is Prepare() alone. Allocation-free.
+  void Prepare(const VecX& x0_axes_predicted, const std::vector<VecY>& reference);
   // reference: y_hat at the N + 1 stage times t0 + k T (size N + 1). If x0_estimate, the reference or
   // the working trajectory is not finite, no QP is solved: the step's status is kNonFiniteInput and
   // the command is Brake()'s.
@@ -162,6 +190,8 @@ class RtiController {
   TrackingMode tracking_mode() const { return mode_; }
 
   void InjectFault(InjectedFault fault) { fault_ = fault; }
+  // Tests: every Gauss-Newton iteration of the preparation takes at least this long (a slow machine).
+  void InjectIterationDelay(double seconds) { iteration_delay_s_ = seconds; }
 
   // Moves the working trajectory on by t_s (see the top of this file). Prepare() calls it after every
   // Feedback(); call it directly only to skip a step. Allocation-free.
@@ -181,6 +211,12 @@ class RtiController {
  private:
   // The command for the safety-filtered acceleration u_safe from the commanded state; updates it.
   RtiCommand Command(const VecU& u_desired, const State& x0_estimate);
+  // Fills the QP's gradients for the reference, embeds x0, warm-starts and solves; returns whether the
+  // solution is accepted and finite. Consumes an injected fault.
+  bool SolveQp(const State& x0, const std::vector<VecY>& reference);
+  // Applies the accepted solution (plus du0 on u_0) or falls back, then forms the command from x0.
+  RtiCommand Apply(bool accepted, const State& x0_estimate, const VecU& du0);
+  void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
 
   CmsParameters params_;
   RtiOptions options_;
@@ -209,7 +245,16 @@ class RtiController {
   bool prepared_ = false;
   bool needs_shift_ = false;
   bool duals_valid_ = false;  // solution_'s multipliers belong to the present plan
+  // FeedbackPhase::kPredictor: the preparation's QP, for x0_predicted_ and predicted_reference_.
+  bool predicted_ = false;           // a prediction belongs to the present preparation
+  bool predicted_accepted_ = false;  // its QP was accepted
+  bool predictor_usable_ = true;     // the solver's last factorisation belongs to it
+  State x0_predicted_ = State::Zero();
+  std::vector<VecY> predicted_reference_;
+  std::vector<Eigen::Matrix<double, NX, 1>> dq_;  // gradient changes for a changed reference
+  std::vector<VecU> dr_;
   InjectedFault fault_ = InjectedFault::kNone;
+  double iteration_delay_s_ = 0.0;
   RtiStepStats last_;
   RtiSummary summary_;
 };

@@ -54,6 +54,24 @@ double MeanStageCost(const CmsParameters& params, const Trajectory& t, const Vec
   return sum / count;
 }
 
+double MeanOutputCost(const CmsParameters& params, const Trajectory& t, OutputSource source,
+                      double t_begin, double t_end) {
+  const Eigen::MatrixXd& outputs = source == OutputSource::kModel ? t.y_model : t.y_measured;
+  if (outputs.rows() != t.time.size() || outputs.cols() != kNy || t.y_reference.rows() != t.time.size()) {
+    throw InputError(std::string("trajectory has no /") + ToString(source) + " of " +
+                     std::to_string(t.time.size()) + " x " + std::to_string(kNy));
+  }
+  double sum = 0.0;
+  int count = 0;
+  for (Eigen::Index i = 0; i < t.time.size(); ++i) {
+    if (t.time(i) < t_begin || t.time(i) > t_end) continue;
+    for (int j = 0; j < kNy; ++j) sum += Square(params.w_y(j) * (outputs(i, j) - t.y_reference(i, j)));
+    ++count;
+  }
+  if (count == 0) throw InputError("no trajectory row in the time window");
+  return sum / count;
+}
+
 Trajectory SamplePlanAtSampleTime(const CmsParameters& params, const Trajectory& plan,
                                   const Eigen::MatrixXd& y_reference_at_ts) {
   const double ts = params.sample_time;

@@ -38,6 +38,14 @@ double MeanStageCost(const CmsParameters& params, const Trajectory& trajectory, 
                      double t_begin = -std::numeric_limits<double>::infinity(),
                      double t_end = std::numeric_limits<double>::infinity());
 
+// The tracking part of eq. (12), ||y - y_hat||^2_{W_y}, averaged like MeanStageCost over the rows in
+// [t_begin, t_end]: the weighted output error the person feels, without the state and input terms
+// (which differ between a plan and a run only by how each washes out). Same errors as MeanStageCost.
+double MeanOutputCost(const CmsParameters& params, const Trajectory& trajectory,
+                      OutputSource source = OutputSource::kModel,
+                      double t_begin = -std::numeric_limits<double>::infinity(),
+                      double t_end = std::numeric_limits<double>::infinity());
+
 // A plan on the stage grid (an offline solution: rows at t0 + k T, input u_k held over stage k) as
 // the motion the robot would really make, sampled at t_s: K m + 1 rows, states simulated sample by
 // sample (eq. 5), y_model from the plan's model (SM: y of eq. 10; AM: y_v of eq. 16 with w simulated

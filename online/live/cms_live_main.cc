@@ -22,6 +22,7 @@
 #include "io/trajectory.h"
 #include "online/closed_loop.h"
 #include "online/live/live_runtime.h"
+#include "online/presets.h"
 
 DEFINE_int32(robot_port, 49152, "UDP port the robot's RSI datagrams come to");
 DEFINE_string(bind, "127.0.0.1", "local address the controller binds to (both links)");
@@ -34,6 +35,7 @@ DEFINE_string(log, "", "the session's log (HDF5: the Trajectory layout plus /liv
 DEFINE_string(config, "",
               "parameter file (core keys, kalman.*, guard.*, supervisor.*, cycle.*, rti.*, rsi.sign, rsi.offset)");
 DEFINE_string(warm_start, "", "offline solution of the --reference recording to start cueing on");
+DEFINE_string(preset, "default", "controller setup before --config: default or paper (docs/online.md, \"Presets\")");
 DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle (warns if not permitted)");
 DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
 DEFINE_double(connect_timeout, 60.0, "seconds to wait for the robot's first datagram");
@@ -75,6 +77,7 @@ int main(int argc, char** argv) {
   bool augmented = false;
   try {
     options.cycle.kalman = cms::ClosedLoopOptions::TightPrior();
+    cms::ApplyPreset(FLAGS_preset, &params, &options.cycle);
     if (!FLAGS_config.empty()) {
       cms::ConfigFile config = cms::ConfigFile::Load(FLAGS_config);
       cms::ApplyConfig(config, &params);

@@ -156,8 +156,9 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
   if (inside) cycle.Restart(x_initial, at_neutral ? SupervisorState::kCueing : SupervisorState::kStartup);
 
   std::vector<VecY> preview(N + 1);
+  std::vector<VecY> preview_next(N + 1);  // the next cycle's, for the advanced step's preparation
   const PlanStart<Model> plan = options.warm_start != nullptr
-                                    ? PlanAsWorkingTrajectory<Model>(*options.warm_start, N)
+                                    ? PlanAsWorkingTrajectory<Model>(*options.warm_start, params)
                                     : PlanStart<Model>();
   std::array<double, 128> last_second{};
   int in_second = 0;
@@ -280,7 +281,8 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
 
     // Prepare the next cycle, then wait for its datagram.
     const auto prepare_start = Clock::now();
-    cycle.Prepare();
+    reference->Fill(cueing_index, SecondsSince(t0, prepare_start), &preview_next);
+    cycle.Prepare(&preview_next);
     const auto prepared = Clock::now();
     preparation_s = SecondsSince(prepare_start, prepared);
     // The cycle overran if answering and preparing took longer than t_s: the next datagram then waits.

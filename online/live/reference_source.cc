@@ -8,7 +8,7 @@
 namespace cms::live {
 
 RecordingReplay::RecordingReplay(const CmsParameters& params, const Recording& recording)
-    : recording_(recording), N_(params.horizon), m_(params.stage_steps) {
+    : recording_(recording), params_(params), N_(params.horizon) {
   if (std::abs(recording.sample_time - params.sample_time) > 1e-9) {
     throw InputError("reference sample time " + std::to_string(recording.sample_time) +
                      " s is not the controller's t_s = " + std::to_string(params.sample_time) + " s");
@@ -19,7 +19,7 @@ RecordingReplay::RecordingReplay(const CmsParameters& params, const Recording& r
 double RecordingReplay::Fill(long index, double, std::vector<VecY>* preview) {
   const long n = static_cast<long>(recording_.time.size());
   for (int k = 0; k <= N_; ++k) {
-    const long i = std::clamp(index + static_cast<long>(k) * m_, 0L, n - 1);  // past the end: held
+    const long i = std::clamp(index + static_cast<long>(params_.stage_offset(k)), 0L, n - 1);  // past the end: held
     (*preview)[k] << recording_.specific_force.row(i).transpose(),
         recording_.angular_velocity.row(i).transpose();
   }

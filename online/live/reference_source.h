@@ -1,6 +1,7 @@
 // Where the live runtime's reference y_hat comes from (docs/live.md, "References"):
 //   RecordingReplay: a recording file with perfect preview (the paper's experiment): at cueing sample i
-//                    the controller sees the recording at its next N + 1 stage times i + k m;
+//                    the controller sees the recording at its next N + 1 stage times (i + k m on the
+//                    uniform grid);
 //   VehicleStream:   a vehicle simulator over the vehicle link (online/live/vehicle_protocol.h), which
 //                    sends only the present value; it is held over the horizon (no predictor). To plug a
 //                    predictor in, derive from ReferenceSource and fill the preview from the history.
@@ -37,7 +38,8 @@ class RecordingReplay : public ReferenceSource {
 
  private:
   Recording recording_;
-  int N_, m_;
+  CmsParameters params_;
+  int N_;
 };
 
 struct VehicleStreamCounters {

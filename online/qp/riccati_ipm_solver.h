@@ -285,12 +285,42 @@ class RiccatiIpmSolver {
     summary_.iteration_stats.clear();
     summary_.objective = summary_.res_stationarity = summary_.res_equality =
         summary_.res_inequality = summary_.mu = std::numeric_limits<double>::quiet_NaN();
+    factorized_ = false;
     const SolverStatus status = Run(qp, solution);
     summary_.status = status;
     summary_.objective = Objective(qp, *solution);
     summary_.solve_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return status;
+  }
+
+  // Tangential predictor of the last Solve() (advanced-step feedback, docs/online.md): the first-order
+  // change du_0 of the solution's u_0 when the fixed initial state moves by dx0 and the linear cost
+  // terms by dq_k, dr_k (nullptr: zero), from the Newton matrix of the last iterate (its barrier terms
+  // smooth the active set). The x_0 part alone costs one small matrix-vector product; dq or dr add one
+  // backward sweep, O(N nx^2). False (and *du0 untouched) unless the last Solve() returned kSolved or
+  // kMaxIterations with every component of x_0 fixed. Allocation-free.
+  bool PredictInitialInput(const Qp& qp, const StateVector& dx0, const std::vector<StateVector>* dq,
+                           const std::vector<InputVector>* dr, InputVector* du0) {
+    if (!factorized_ || !x0_all_fixed_ || du0 == nullptr) return false;
+    InputVector w0 = InputVector::Zero();
+    if (dq != nullptr || dr != nullptr) {
+      StateVector p = dq != nullptr ? (*dq)[N_] : StateVector::Zero();
+      for (int k = N_ - 1; k >= 0; --k) {
+        InputVector rbar = MulBT(qp, k, p);
+        if (dr != nullptr) rbar += (*dr)[k];
+        w_[k].noalias() = Linv_[k].lazyProduct(rbar);
+        if (k == 0) break;
+        StateVector next = MulAT(qp, k, p);
+        if (dq != nullptr) next += (*dq)[k];
+        next.noalias() -= LsT_[k].template topRows<NX>().lazyProduct(w_[k]);
+        p = next;
+      }
+      w0 = w_[0];
+    }
+    w0.noalias() += LsT_[0].template topRows<NX>().transpose().lazyProduct(dx0);
+    du0->noalias() = -(Linv_[0].transpose().lazyProduct(w0));
+    return true;
   }
 
  private:
@@ -366,6 +396,7 @@ class RiccatiIpmSolver {
         status = SolverStatus::kFactorizationFailed;
         break;
       }
+      factorized_ = true;
       // Predictor (affine scaling) step.
       for (auto& b : xb_) b.PredictorRhs();
       for (auto& b : ub_) b.PredictorRhs();
@@ -416,6 +447,14 @@ class RiccatiIpmSolver {
       last.res_inequality = res_ineq_;
       Record(last);
     }
+    if (status == SolverStatus::kSolved && !factorized_) {
+      // Solved at the initial point: factorise there, for PredictInitialInput().
+      for (auto& b : xb_) b.Barrier();
+      for (auto& b : ub_) b.Barrier();
+      factorized_ = (!options_.stable_factorization && Factorize(qp)) || FactorizeStable(qp);
+    }
+    factorized_ = factorized_ &&
+                  (status == SolverStatus::kSolved || status == SolverStatus::kMaxIterations);
     summary_.res_stationarity = res_stat_;
     summary_.res_equality = res_eq_;
     summary_.res_inequality = res_ineq_;
@@ -1036,6 +1075,7 @@ class RiccatiIpmSolver {
   std::vector<StateVector> p_;
   std::vector<StateVector> Pe_;  // P_{k+1} e_k of the current factorisation (valid if pe_valid_).
   bool pe_valid_ = false;
+  bool factorized_ = false;  // the last Solve() left a factorisation of its last iterate
   std::vector<PaddedGain> LsT_;
   std::vector<InputVector> w_;
   std::vector<InputMatrix> Linv_;

@@ -14,3 +14,6 @@ add_dependencies(io_tests cms_signal)
 cms_add_test(io_bad_files_test bad_files_test.cc LIBS cms_io cms_core cms_qp_hdf5)
 target_compile_definitions(io_bad_files_test PRIVATE CMS_DEFAULT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(io_bad_files_test cms_signal cms_offline cms_online_bin cms_compare cms_model)
+
+# The vehicle-model reference (io/vehicle_maneuver.h).
+cms_add_test(io_vehicle_maneuver_test vehicle_maneuver_test.cc LIBS cms_io)

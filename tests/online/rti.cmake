@@ -14,3 +14,7 @@ cms_add_test(online_fault_tests
   LIBS cms_online cms_test_alloc)
 target_compile_definitions(online_fault_tests PRIVATE CMS_ONLINE_BIN="$<TARGET_FILE:cms_online_bin>")
 add_dependencies(online_fault_tests cms_online_bin)
+# The advanced step: tangential predictor, predictor controller, closed loop.
+cms_add_test(online_advanced_step_tests
+  advanced_step_test.cc
+  LIBS cms_online cms_test_alloc)
