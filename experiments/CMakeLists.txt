@@ -19,3 +19,9 @@ if(TARGET cms_online AND TARGET cms_cli)
   add_executable(cms_warm_start_study online/warm_start_study.cc)
   target_link_libraries(cms_warm_start_study PRIVATE cms_online cms_cli)
 endif()
+
+# The online controller's gap to the best achievable motion (docs/results.md; experiments/gap_study.sh).
+if(TARGET cms_online AND TARGET cms_cli)
+  add_executable(cms_gap_study online/gap_study.cc)
+  target_link_libraries(cms_gap_study PRIVATE cms_online cms_offline_lib cms_cli)
+endif()

@@ -1,0 +1,282 @@
+// The gap between the online controller and the best achievable motion (docs/results.md, "The gap to
+// the best achievable motion"): for each controller setup (a variant: a preset and config keys over
+// it), each reference and each controller/plant pair, the closed loop's tracking part of eq. (12)
+// (||y - y_hat||^2_{W_y}, mean over the 12 ms samples, the plant's noise-free IMU) against the offline
+// optimum on the 12 ms grid (its motion's output), with the step's timing.
+//
+//   cms_gap_study --references=A.h5,B.h5,dlc:80 --out=study.csv [--yardstick_dir=out/yardsticks]
+//                 [--variants=paper,default,...|all] [--pairs=sm:ideal,am:vibration] [--list]
+//
+// A reference is a recording file or dlc:SPEED, the double lane change of io/vehicle_maneuver.h at SPEED
+// km/h. The plant decides the yardstick: the ideal plant's is the SM optimum, the vibrating plant's the
+// AM optimum (the best motion each plant can give, measured with the model that is that plant). The
+// optima are solved once (cms_offline's defaults, --stage_steps=1 and 4) and kept in --yardstick_dir as
+// <reference>_<model>_m<steps>.h5. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a
+// run left the limits or fell back, 2 bad input.
+#include <gflags/gflags.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "io/cli.h"
+#include "io/errors.h"
+#include "io/recording.h"
+#include "io/trajectory.h"
+#include "io/vehicle_maneuver.h"
+#include "offline/offline_solver.h"
+#include "offline/offline_trajectory.h"
+#include "online/closed_loop.h"
+#include "online/presets.h"
+#include "online/stage_cost.h"
+
+DEFINE_string(references, "", "comma-separated recordings (.h5, .csv) or dlc:SPEED (km/h)");
+DEFINE_string(yardstick_dir, "out/yardsticks", "where the offline optima are kept (created if missing)");
+DEFINE_string(out, "", "CSV file of the results (one row per variant, reference and pair)");
+DEFINE_string(variants, "all", "comma-separated variant names, or all (see --list)");
+DEFINE_string(pairs, "sm:ideal,am:vibration", "comma-separated controller:plant pairs");
+DEFINE_bool(list, false, "print the variants and their config keys, then exit");
+DEFINE_string(custom, "", "one more variant, custom, of preset default: config keys separated by ';'");
+
+namespace cms {
+namespace {
+
+struct Variant {
+  std::string name;
+  std::string preset;  // applied first
+  std::string keys;    // then these
+  std::string lever;   // what it changes
+};
+
+std::string Fine(int fine, int horizon_samples = 240, int m = 4) {
+  return "fine_stages = " + std::to_string(fine) + "\nhorizon = " +
+         std::to_string(fine + (horizon_samples - fine) / m) + "\n";
+}
+
+// The levers of docs/results.md. The horizon stays 2.88 s (240 samples) unless the lever is N.
+std::vector<Variant> Variants() {
+  const std::string adv = "rti.advanced_step = 1\n";
+  return {
+      {"paper", "paper", "", "the paper's RTI: 60 uniform 48 ms stages, the QP in the feedback"},
+      {"paper_advanced", "paper", adv, "the paper's grid, the QP in the preparation"},
+      {"uniform_m2", "paper", adv + "stage_steps = 2\nhorizon = 120\n", "120 uniform 24 ms stages"},
+      {"uniform_m1", "paper", adv + "stage_steps = 1\nhorizon = 240\n", "240 uniform 12 ms stages"},
+      {"fine8", "paper", adv + Fine(8), "8 x 12 ms, then 58 x 48 ms"},
+      {"fine16", "paper", adv + Fine(16), "16 x 12 ms, then 56 x 48 ms"},
+      {"fine32", "paper", adv + Fine(32), "32 x 12 ms, then 52 x 48 ms"},
+      {"fine48", "paper", adv + Fine(48), "48 x 12 ms, then 48 x 48 ms"},
+      {"fine96", "paper", adv + Fine(96), "96 x 12 ms, then 36 x 48 ms"},
+      {"default", "default", "", "the default"},
+      {"default_h2.0", "default", "horizon = 54\n", "the default's fine stages, 2.02 s horizon"},
+      {"default_h3.8", "default", "horizon = 92\n", "the default's fine stages, 3.84 s horizon"},
+      {"default_sqp2", "default", "rti.max_sqp_iterations = 2\n", "two Gauss-Newton iterations when they fit"},
+      {"default_beta0.1", "default", "levenberg_marquardt = 0.1\n", "beta = 0.1"},
+      {"default_beta10", "default", "levenberg_marquardt = 10\n", "beta = 10"},
+      {"default_no_tightening", "default", "tightening_alpha = 0\n", "alpha = 0 (no tightening, eq. 14)"},
+      {"default_tight16", "default", "tightening_steps = 16\n", "N_tight = 16"},
+      {"default_qp_cold", "default", "rti.qp_warm_start = 0\n", "QP cold start"},
+      {"default_qp_primal_dual", "default", "rti.qp_warm_start = 2\n", "QP warm start with multipliers"},
+  };
+}
+
+std::vector<std::string> Split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+struct Reference {
+  std::string name;
+  Recording recording;
+};
+
+Reference LoadReference(const std::string& spec, double sample_time) {
+  Reference r;
+  if (spec.rfind("dlc:", 0) == 0) {
+    DoubleLaneChangeOptions o;
+    try {
+      o.speed_kmh = std::stod(spec.substr(4));
+    } catch (const std::exception&) {
+      throw InputError("--references: '" + spec + "': expected dlc:SPEED with SPEED in km/h");
+    }
+    o.sample_time = sample_time;
+    r.name = "dlc" + spec.substr(4);
+    r.recording = MakeDoubleLaneChange(o);
+    return r;
+  }
+  r.recording = ReadRecording(spec);
+  std::string base = spec.substr(spec.find_last_of('/') + 1);
+  r.name = base.substr(0, base.find_last_of('.'));
+  return r;
+}
+
+// The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model.
+double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
+                       const Eigen::MatrixXd& y_reference_at_ts, bool* converged) {
+  const std::string path = FLAGS_yardstick_dir + "/" + ref.name + "_" + (model == OfflineModel::kAm ? "am" : "sm") +
+                           "_m" + std::to_string(steps) + ".h5";
+  Trajectory plan;
+  struct stat st;
+  if (stat(path.c_str(), &st) == 0) {
+    plan = ReadTrajectory(path);
+  } else {
+    OfflineOptions o;
+    o.model = model;
+    o.stage_steps = steps;
+    CmsParameters offline_params = p;
+    offline_params.stage_steps = steps;
+    const OfflineSolution s = SolveOffline(offline_params, ref.recording, o);
+    if (!Converged(s.summary.status)) {
+      std::fprintf(stderr, "cms_gap_study: the optimum of %s (%s, m = %d) did not converge: %s\n",
+                   ref.name.c_str(), model == OfflineModel::kAm ? "AM" : "SM", steps,
+                   s.summary.BriefReport().c_str());
+      *converged = false;
+    }
+    plan = ToTrajectory(s);
+    WriteTrajectory(plan, path);
+    std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
+  }
+  const Trajectory at_ts = SamplePlanAtSampleTime(p, plan, y_reference_at_ts);
+  return MeanOutputCost(p, at_ts, OutputSource::kModel);
+}
+
+int Run() {
+  const std::vector<Variant> all = Variants();
+  if (FLAGS_list) {
+    for (const Variant& v : all) {
+      std::printf("%s (preset %s): %s\n", v.name.c_str(), v.preset.c_str(), v.lever.c_str());
+      std::printf("%s", v.keys.c_str());
+    }
+    return cli::kExitOk;
+  }
+  if (FLAGS_references.empty()) throw InputError("missing --references");
+  if (FLAGS_out.empty()) throw InputError("missing --out=FILE.csv");
+  std::vector<Variant> variants;
+  if (!FLAGS_custom.empty()) {
+    std::string keys = FLAGS_custom;
+    for (char& c : keys) {
+      if (c == ';') c = '\n';
+    }
+    variants.push_back({"custom", "default", keys + "\n", FLAGS_custom});
+  }
+  if (FLAGS_variants.empty()) {
+  } else if (FLAGS_variants == "all") {
+    variants.insert(variants.end(), all.begin(), all.end());
+  } else {
+    for (const std::string& name : Split(FLAGS_variants)) {
+      bool found = false;
+      for (const Variant& v : all) {
+        if (v.name == name) {
+          variants.push_back(v);
+          found = true;
+        }
+      }
+      if (!found) throw InputError("--variants: unknown variant '" + name + "' (see --list)");
+    }
+  }
+  std::vector<std::pair<ControllerModel, PlantKind>> pairs;
+  for (const std::string& pair : Split(FLAGS_pairs)) {
+    const auto colon = pair.find(':');
+    if (colon == std::string::npos) throw InputError("--pairs: '" + pair + "': expected MODEL:PLANT");
+    pairs.emplace_back(ParseControllerModel(pair.substr(0, colon)), ParsePlantKind(pair.substr(colon + 1)));
+  }
+  mkdir(FLAGS_yardstick_dir.c_str(), 0755);
+  const CmsParameters base = DefaultParameters();
+  std::vector<Reference> references;
+  for (const std::string& spec : Split(FLAGS_references)) references.push_back(LoadReference(spec, base.sample_time));
+
+  std::ofstream csv(FLAGS_out);
+  if (!csv) throw InputError(FLAGS_out + ": cannot write");
+  csv << "variant,reference,model,plant,online_tracking,best_tracking,gap,best48_tracking,gap48,"
+         "step_p50_ms,step_p99_ms,step_max_ms,feedback_p99_ms,preparation_p99_ms,mean_qp_iterations,"
+         "fallbacks,max_limit_violation,horizon_s,stages\n";
+  cli::Progress progress("cms_gap_study");
+  bool all_good = true;
+  for (const Reference& ref : references) {
+    for (const auto& [model, plant] : pairs) {
+      const OfflineModel yardstick_model = plant == PlantKind::kIdeal ? OfflineModel::kSm : OfflineModel::kAm;
+      double best = 0.0, best48 = 0.0;
+      bool have_best = false;
+      for (const Variant& v : variants) {
+        CmsParameters p = base;
+        ClosedLoopOptions o;
+        o.model = model;
+        o.plant.kind = plant;
+        o.plant.imu_force_noise = o.plant.imu_rate_noise = 0.0;  // y_measured: the felt motion
+        o.cycle.rti = o.rti;
+        o.cycle.kalman = o.kalman;
+        ApplyPreset(v.preset, &p, &o.cycle);
+        ConfigFile keys = ConfigFile::Parse(v.keys, "variant " + v.name);
+        ApplyConfig(keys, &p);
+        ApplyControlCycleConfig(keys, &o.cycle);
+        keys.CheckAllUsed();
+        o.rti = o.cycle.rti;
+        if (progress.enabled()) {
+          o.progress = [&](int step, int total) {
+            if (progress.Due(step == total)) {
+              progress.Print("%s %s %s/%s: step %d/%d, %.0f s", v.name.c_str(), ref.name.c_str(),
+                             ToString(model), ToString(plant), step, total, progress.Elapsed());
+            }
+          };
+        }
+        ClosedLoopSummary s;
+        const Trajectory run = RunClosedLoop(p, ref.recording, o, &s);
+        if (!have_best) {
+          bool converged = true;
+          best = OptimumTracking(base, ref, yardstick_model, 1, run.y_reference, &converged);
+          best48 = OptimumTracking(base, ref, yardstick_model, 4, run.y_reference, &converged);
+          all_good = all_good && converged;
+          have_best = true;
+        }
+        const double online = MeanOutputCost(p, run, OutputSource::kMeasured);
+        std::vector<double> step(s.preparation_time_s.size());
+        for (std::size_t i = 0; i < step.size(); ++i) step[i] = s.preparation_time_s[i] + s.feedback_time_s[i];
+        const TimingStats st = ComputeTimingStats(step);
+        const TimingStats fb = ComputeTimingStats(s.feedback_time_s);
+        const TimingStats pr = ComputeTimingStats(s.preparation_time_s);
+        const double mean_iterations =
+            s.rti.steps > 0 ? static_cast<double>(s.rti.qp_iteration_total) / s.rti.steps : 0.0;
+        char line[1024];
+        std::snprintf(line, sizeof(line),
+                      "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d\n",
+                      v.name.c_str(), ref.name.c_str(), ToString(model), ToString(plant), online, best,
+                      online / best, best48, online / best48, 1e3 * st.median, 1e3 * st.p99, 1e3 * st.max,
+                      1e3 * fb.p99, 1e3 * pr.p99, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
+                      p.horizon_time(), p.horizon);
+        csv << line << std::flush;
+        std::printf("%s", line);
+        std::fflush(stdout);
+        if (s.max_limit_violation > 1e-9 || s.rti.fallbacks > 0) all_good = false;
+      }
+    }
+  }
+  return all_good ? cli::kExitOk : cli::kExitFailed;
+}
+
+}  // namespace
+}  // namespace cms
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "the online controller's gap to the best achievable motion, per controller setup\n"
+      "  cms_gap_study --references=A.h5,dlc:80 --out=study.csv [--variants=...|all] [--pairs=sm:ideal,...]");
+  if (!cms::cli::ParseFlags("cms_gap_study", &argc, &argv)) return cms::cli::kExitBadInput;
+  try {
+    return cms::Run();
+  } catch (const cms::InputError& e) {
+    std::fprintf(stderr, "cms_gap_study: %s\n", e.what());
+    return cms::cli::kExitBadInput;
+  } catch (const cms::ConfigError& e) {
+    std::fprintf(stderr, "cms_gap_study: %s\n", e.what());
+    return cms::cli::kExitBadInput;
+  }
+}
