@@ -247,3 +247,33 @@ TEST(AdvancedStep, ClosedLoopCostEqualsThePapersRti) {
 
 }  // namespace
 }  // namespace cms
+
+namespace cms {
+namespace {
+
+// The deadline-aware preparation on a slow machine (every Gauss-Newton iteration takes >= 4 ms): with a
+// 6 ms budget a second iteration (it would end past 8 ms) never starts, with a long budget all three
+// run; the feedback uses the prediction either way.
+TEST(AdvancedStep, FurtherIterationsStartOnlyWithinTheBudget) {
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  const std::vector<VecY> ref = StepReference(p);
+  for (const double budget : {0.006, 1.0}) {
+    RtiOptions o;
+    o.feedback_phase = FeedbackPhase::kPredictor;
+    o.max_sqp_iterations = 3;
+    o.preparation_budget_s = budget;
+    SmRtiController c(p, o);
+    c.InjectIterationDelay(0.004);
+    for (int step = 0; step < 3; ++step) {
+      c.Prepare(p.x_neutral(), ref);
+      c.Feedback(p.x_neutral(), ref);
+      ASSERT_TRUE(c.last_step().predicted);
+      EXPECT_EQ(c.last_step().sqp_iterations, budget < 0.01 ? 1 : 3) << "budget " << budget;
+      EXPECT_EQ(c.last_step().status, RtiStatus::kOk);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cms
