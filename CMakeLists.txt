@@ -40,14 +40,22 @@ if(CMS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
+# Install rules and the CMake package (docs/install.md): the areas call cms_install_libraries() and
+# cms_install_programs().
+include(${PROJECT_SOURCE_DIR}/cmake/CmsInstall.cmake)
+
 # Common compile settings for every project target.
 add_library(cms_options INTERFACE)
-target_compile_options(cms_options INTERFACE -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
-                       -Wno-uninitialized  # GCC 12 false positives in Eigen's AVX-512 reductions (GCC PR 105593)
-                       $<$<CONFIG:Release>:-O3>)
+# Warnings, -O3 and -march=native are choices of this build: BUILD_INTERFACE keeps them out of the
+# installed CMake package (cmake/CmsInstall.cmake), whose consumers compile with their own flags.
+set(cms_build_flags -Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized
+    -Wno-uninitialized  # GCC 12 false positives in Eigen's AVX-512 reductions (GCC PR 105593)
+    $<$<CONFIG:Release>:-O3>)
+target_compile_options(cms_options INTERFACE "$<BUILD_INTERFACE:${cms_build_flags}>")
 if(CMS_NATIVE_ARCH)
-  target_compile_options(cms_options INTERFACE -march=native)
+  target_compile_options(cms_options INTERFACE $<BUILD_INTERFACE:-march=native>)
 endif()
+target_compile_features(cms_options INTERFACE cxx_std_17)
 # A sanitizer build, e.g. -DCMS_SANITIZE=address for the parser fuzzing (docs/live.md).
 set(CMS_SANITIZE "" CACHE STRING "Build with a sanitizer: empty (none) or address")
 if(CMS_SANITIZE STREQUAL "address")
@@ -56,8 +64,10 @@ if(CMS_SANITIZE STREQUAL "address")
 elseif(NOT CMS_SANITIZE STREQUAL "")
   message(FATAL_ERROR "CMS_SANITIZE must be empty or address, got '${CMS_SANITIZE}'")
 endif()
-target_include_directories(cms_options INTERFACE ${PROJECT_SOURCE_DIR})
+target_include_directories(cms_options INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/${PROJECT_NAME}>)
 target_link_libraries(cms_options INTERFACE Eigen3::Eigen)
+cms_export_eigen_alignment(cms_options)
 
 # ceres::Jet is header-only: take Ceres' include directories without linking libceres.
 add_library(cms_jet INTERFACE)
@@ -70,6 +80,8 @@ foreach(area core io online/qp online online/live offline offline/identify exper
     add_subdirectory(${area})
   endif()
 endforeach()
+cms_install_package()
+include(${PROJECT_SOURCE_DIR}/cmake/CmsPackaging.cmake)
 if(CMS_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

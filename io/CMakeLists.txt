@@ -19,8 +19,12 @@ else()
   target_compile_definitions(cms_io PUBLIC ${HDF5_DEFINITIONS})
   target_link_libraries(cms_io PUBLIC cms_options ${HDF5_LIBRARIES})
 endif()
-# The bundled data (data/), so tools can default to the shipped real recording.
+# The bundled data (data/), so tools can default to the shipped real recording: the installed copy
+# next to the program (its path from bin/, cmake/CmsInstall.cmake), else the source tree's
+# (io/data_paths.h).
 target_compile_definitions(cms_io PRIVATE CMS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+set_source_files_properties(data_paths.cc PROPERTIES COMPILE_DEFINITIONS
+                            CMS_DATA_DIR_FROM_BINDIR="${CMS_DATA_DIR_FROM_BINDIR}")
 
 # The command-line contract shared by the programs (docs/cli.md).
 add_library(cms_cli cli.cc cli_progress.cc)
@@ -30,3 +34,5 @@ target_compile_definitions(cms_cli PRIVATE CMS_VERSION="${PROJECT_VERSION}" CMS_
 
 add_executable(cms_signal cms_signal.cc)
 target_link_libraries(cms_signal PRIVATE cms_io cms_cli gflags)
+cms_install_libraries(cms_io cms_cli)
+cms_install_programs(cms_signal)

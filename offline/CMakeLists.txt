@@ -17,3 +17,7 @@ target_link_libraries(make_long_reference PRIVATE cms_io cms_cli gflags)
 # Experiment (docs/offline.md): where along the recording the dual infeasibility lives.
 add_executable(offline_dual_profile ${PROJECT_SOURCE_DIR}/experiments/offline/offline_dual_profile.cc)
 target_link_libraries(offline_dual_profile PRIVATE cms_offline_lib cms_cli gflags)
+cms_install_libraries(cms_offline_lib)
+# make_long_reference and offline_dual_profile are helpers of experiments/bench_offline.sh and
+# docs/offline.md, run from the build tree: not installed.
+cms_install_programs(cms_offline)

@@ -17,3 +17,5 @@ target_link_libraries(cms_online PUBLIC cms_core cms_qp cms_qp_hdf5 cms_io cms_o
 add_executable(cms_online_bin cms_online_main.cc)
 set_target_properties(cms_online_bin PROPERTIES OUTPUT_NAME cms_online)
 target_link_libraries(cms_online_bin PRIVATE cms_online cms_cli gflags)
+cms_install_libraries(cms_online)
+cms_install_programs(cms_online_bin)

@@ -7,3 +7,5 @@ target_link_libraries(cms_online_components PUBLIC cms_core cms_io cms_options)
 
 add_executable(cms_compare ${CMAKE_CURRENT_LIST_DIR}/cms_compare_main.cc)
 target_link_libraries(cms_compare PRIVATE cms_online_components cms_cli gflags)
+cms_install_libraries(cms_online_components)
+cms_install_programs(cms_compare)

@@ -3,3 +3,4 @@
 find_package(Threads REQUIRED)
 add_library(cms_live_log ${CMAKE_CURRENT_LIST_DIR}/live_log.cc)
 target_link_libraries(cms_live_log PUBLIC cms_io cms_core cms_online_components Threads::Threads)
+cms_install_libraries(cms_live_log)

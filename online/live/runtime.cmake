@@ -7,3 +7,5 @@ target_link_libraries(cms_live_runtime PUBLIC cms_live_links cms_live_log cms_on
 
 add_executable(cms_live ${CMAKE_CURRENT_LIST_DIR}/cms_live_main.cc)
 target_link_libraries(cms_live PRIVATE cms_live_runtime cms_cli)
+cms_install_libraries(cms_live_runtime)
+cms_install_programs(cms_live)
