@@ -16,7 +16,7 @@ endfunction()
 add_library(cms_test_alloc STATIC ${CMAKE_CURRENT_SOURCE_DIR}/common/allocation_counter.cc)
 target_link_libraries(cms_test_alloc PUBLIC cms_options)
 
-foreach(area core io qp offline online live report identify cli)
+foreach(area core io qp offline online live report identify install cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
