@@ -273,26 +273,8 @@ class RiccatiIpmSolver {
   // last iterate, whatever the status. Never allocates and never throws for any data; throws
   // std::invalid_argument only if qp or solution has a horizon other than horizon() (a programming
   // error, checked before any work).
-  SolverStatus Solve(const Qp& qp, Solution* solution) {
-    const auto start = std::chrono::steady_clock::now();
-    if (qp.N != N_ || solution == nullptr || solution->N != N_ ||
-        solution->x.size() != static_cast<std::size_t>(N_ + 1))
-      throw std::invalid_argument("RiccatiIpmSolver::Solve: horizon mismatch");
-    qp.CheckSizes();
-    summary_.status = SolverStatus::kNotSolved;
-    summary_.iterations = 0;
-    summary_.stable_factorizations = 0;
-    summary_.iteration_stats.clear();
-    summary_.objective = summary_.res_stationarity = summary_.res_equality =
-        summary_.res_inequality = summary_.mu = std::numeric_limits<double>::quiet_NaN();
-    factorized_ = false;
-    const SolverStatus status = Run(qp, solution);
-    summary_.status = status;
-    summary_.objective = Objective(qp, *solution);
-    summary_.solve_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return status;
-  }
+  // Defined below the class: not inline, so that extern template suppresses it (docs/build.md).
+  SolverStatus Solve(const Qp& qp, Solution* solution);
 
   // Tangential predictor of the last Solve() (advanced-step feedback, docs/online.md): the first-order
   // change du_0 of the solution's u_0 when the fixed initial state moves by dx0 and the linear cost
@@ -1092,5 +1074,40 @@ class RiccatiIpmSolver {
   PaddedMatrix M_ = PaddedMatrix::Zero(), G_ = PaddedMatrix::Zero();
   PaddedGain PB_ = PaddedGain::Zero();
 };
+
+}  // namespace cms::qp
+
+// Solve() is defined outside the class so that it is not an inline function: GCC instantiates every
+// inline member of an extern template in each translation unit that calls it (to inline it), and
+// Solve() reaches all of the solver. Out of class, a translation unit that includes this header for
+// an instantiated size compiles none of the solver (docs/build.md).
+namespace cms::qp {
+
+template <int NX, int NU>
+SolverStatus RiccatiIpmSolver<NX, NU>::Solve(const Qp& qp, Solution* solution) {
+  const auto start = std::chrono::steady_clock::now();
+  if (qp.N != N_ || solution == nullptr || solution->N != N_ ||
+      solution->x.size() != static_cast<std::size_t>(N_ + 1))
+    throw std::invalid_argument("RiccatiIpmSolver::Solve: horizon mismatch");
+  qp.CheckSizes();
+  summary_.status = SolverStatus::kNotSolved;
+  summary_.iterations = 0;
+  summary_.stable_factorizations = 0;
+  summary_.iteration_stats.clear();
+  summary_.objective = summary_.res_stationarity = summary_.res_equality =
+      summary_.res_inequality = summary_.mu = std::numeric_limits<double>::quiet_NaN();
+  factorized_ = false;
+  const SolverStatus status = Run(qp, solution);
+  summary_.status = status;
+  summary_.objective = Objective(qp, *solution);
+  summary_.solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return status;
+}
+
+// The controller's sizes (n_x = 16 plain, 22 augmented; n_u = 8) are compiled once, in
+// online/qp/riccati_ipm_solver_{16,22}x8.cc, and linked from cms_qp (docs/build.md).
+extern template class RiccatiIpmSolver<16, 8>;
+extern template class RiccatiIpmSolver<22, 8>;
 
 }  // namespace cms::qp

@@ -13,6 +13,7 @@
 #include "online/qp/riccati_ipm_solver.h"
 #include "online/qp/standard_problems.h"
 #include "tests/qp/test_problems.h"
+#include "tests/qp/test_solvers.h"
 
 namespace cms::qp {
 namespace {

@@ -8,6 +8,7 @@
 #include "online/qp/riccati_ipm_solver.h"
 #include "tests/qp/ipopt_reference.h"
 #include "tests/qp/test_problems.h"
+#include "tests/qp/test_solvers.h"
 
 namespace cms::qp {
 namespace {

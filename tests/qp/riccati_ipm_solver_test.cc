@@ -11,6 +11,7 @@
 #include "online/qp/standard_problems.h"
 #include "tests/qp/ipopt_reference.h"
 #include "tests/qp/test_problems.h"
+#include "tests/qp/test_solvers.h"
 
 namespace cms::qp {
 namespace {
