@@ -22,7 +22,7 @@ endforeach()
 add_library(cms_qp_test_solvers STATIC ${test_solver_sources})
 target_link_libraries(cms_qp_test_solvers PUBLIC cms_options cms_qp)
 
-cms_add_test(cms_qp_solver_test riccati_ipm_solver_test.cc LIBS cms_qp cms_qp_test_solvers cms_qp_ipopt_reference)
+cms_add_test(cms_qp_solver_test riccati_ipm_solver_test.cc riccati_ipm_solver_standard_test.cc LIBS cms_qp cms_qp_test_solvers cms_qp_ipopt_reference)
 cms_add_test(cms_qp_random_test random_qp_ipopt_test.cc LIBS cms_qp cms_qp_test_solvers cms_qp_ipopt_reference)
 cms_add_test(cms_qp_allocation_test allocation_test.cc LIBS cms_qp cms_test_alloc)
 if(TARGET cms_qp_hdf5)
