@@ -186,10 +186,13 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     } else {
       in.q_measured.setConstant(std::numeric_limits<double>::quiet_NaN());  // the guard rejects it
     }
-    if (usable && link.datagram().delay > last_delay) {
+    // A refused datagram whose IPOC was read (answerable) still tells its Delay and setpoint, if they
+    // were readable: a hold of the robot is followed even while its positions are unusable.
+    const bool readable = usable || (event == RobotEvent::kUnusable && link.answerable());
+    if (readable && link.datagram().delay > last_delay) {
       // The robot missed an answer and held its position: the commanded state follows the robot, to
-      // its setpoint where it reports one (ASPos/ESPos), else to the measured position, at rest.
-      last_delay = link.datagram().delay;
+      // its setpoint where it reports one (ASPos/ESPos), else to the measured position, at rest. Until
+      // a datagram tells where the robot holds, the hold stays pending (last_delay is not advanced).
       VecX x_command = VecX::Zero();
       if (link.datagram().has_setpoint) {
         VecAxes q_setpoint;
@@ -198,7 +201,10 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
       } else {
         x_command.head<kNumAxes>() = in.q_measured;
       }
-      if (x_command.allFinite()) cycle.controller().SetCommandState(x_command);
+      if (inside && x_command.allFinite()) {
+        cycle.controller().SetCommandState(x_command);
+        last_delay = link.datagram().delay;
+      }
     }
     const bool cueing = cycle.supervisor().state() == SupervisorState::kCueing;
     if (cueing && cueing_index == 0 && options.warm_start != nullptr) {

@@ -30,12 +30,13 @@ RobotEvent RobotLink::Receive(double timeout_s) {
   last_status_ = parser_.ParseRobot(buffer_, size, &parsed);
   if (last_status_ != RsiParseStatus::kOk) {
     ++counters_.malformed;
-    std::uint64_t ipoc = 0;
     // Unusable, but answerable if its IPOC is readable and new: the robot then gets the safe command.
+    // datagram() then holds what was readable (NaN positions; Delay and setpoint where readable).
     if (!session_started_) return RobotEvent::kDropped;
-    if (parser_.ReadIpoc(buffer_, size, &ipoc) && ipoc > last_ipoc_) {
-      last_ipoc_ = ipoc;
-      datagram_.ipoc = ipoc;
+    RobotDatagram refused;
+    if (parser_.ReadRefused(buffer_, size, &refused) && refused.ipoc > last_ipoc_) {
+      last_ipoc_ = refused.ipoc;
+      datagram_ = refused;
       answerable_ = true;
       ++counters_.unusable_answered;
     }

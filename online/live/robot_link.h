@@ -29,7 +29,8 @@ struct RobotLinkOptions {
 
 enum class RobotEvent {
   kDatagram,  // a usable datagram: datagram() holds it
-  kUnusable,  // from the session's robot but unusable; answerable() if its IPOC was read
+  kUnusable,  // from the session's robot but unusable; answerable() if its IPOC was read, and then
+              // datagram() holds what was readable (RsiParser::ReadRefused)
   kDropped,   // counted and dropped
   kTimeout,   // nothing within the wait
   kError,     // the socket failed (errno in the log)

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <new>
 #include <string>
 #include <system_error>
@@ -356,13 +357,28 @@ RsiParseStatus RsiParser::ParseRobot(const char* data, std::size_t size, RobotDa
   return RsiParseStatus::kOk;
 }
 
-bool RsiParser::ReadIpoc(const char* data, std::size_t size, std::uint64_t* ipoc) {
+bool RsiParser::ReadRefused(const char* data, std::size_t size, RobotDatagram* out) {
   ActiveArenaScope scope(&impl_->arena);
   RsiParseStatus status;
   const pugi::xml_node root = impl_->Load(data, size, "Rob", &status);
   if (status != RsiParseStatus::kOk) return false;
-  const pugi::xml_node node = FindChild(root, "IPOC");
-  return node && ParseUnsigned(node.child_value(), ipoc);
+  RobotDatagram parsed;
+  const pugi::xml_node ipoc = FindChild(root, "IPOC");
+  if (!ipoc || !ParseUnsigned(ipoc.child_value(), &parsed.ipoc)) return false;
+  parsed.robot_values.setConstant(std::numeric_limits<double>::quiet_NaN());
+  const pugi::xml_node delay = FindChild(root, "Delay");
+  parsed.has_delay = delay && ParseUnsigned(delay.attribute("D").value(), &parsed.delay);
+  if (!parsed.has_delay) parsed.delay = 0;
+  const pugi::xml_node arm_setpoint = FindChild(root, "ASPos");
+  const pugi::xml_node external_setpoint = FindChild(root, "ESPos");
+  parsed.has_setpoint =
+      HasAll(arm_setpoint, kArmNames, 6) && HasAll(external_setpoint, kExternalNames, 2) &&
+      ReadAxes(arm_setpoint, kArmNames, kArmAxis, 6, &parsed.setpoint_values) == RsiParseStatus::kOk &&
+      ReadAxes(external_setpoint, kExternalNames, kExternalAxis, 2, &parsed.setpoint_values) ==
+          RsiParseStatus::kOk;
+  if (!parsed.has_setpoint) parsed.setpoint_values.setZero();
+  *out = parsed;
+  return true;
 }
 
 RsiParseStatus RsiParser::ParseCorrection(const char* data, std::size_t size, CorrectionDatagram* out) {

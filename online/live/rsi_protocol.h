@@ -102,10 +102,12 @@ class RsiParser {
   // Robot -> controller. AIPos A1..A6, EIPos E1 and E2, and IPOC are required; Delay is optional.
   // On anything but kOk *out is unchanged. Never allocates, never reads beyond data[size - 1].
   RsiParseStatus ParseRobot(const char* data, std::size_t size, RobotDatagram* out);
-  // The IPOC of a robot datagram that ParseRobot refused (a bad position, a missing element), so that
-  // it can still be answered with the safe command. False if the XML is not well formed or has no
-  // readable IPOC. Never allocates.
-  bool ReadIpoc(const char* data, std::size_t size, std::uint64_t* ipoc);
+  // What can still be read of a robot datagram that ParseRobot refused (a bad position, a missing
+  // element): its IPOC, so that it can be answered with the safe command, and, each where readable, the
+  // Delay count and the setpoint (ASPos, ESPos), so that the controller can follow a hold of the robot
+  // even while its measured positions are unusable. out->robot_values are NaN. False (and *out
+  // unchanged) if the XML is not well formed or has no readable IPOC. Never allocates.
+  bool ReadRefused(const char* data, std::size_t size, RobotDatagram* out);
   // Controller -> robot (for the robot emulator and tests): AK A1..A6, EK E1 and E2, IPOC required.
   RsiParseStatus ParseCorrection(const char* data, std::size_t size, CorrectionDatagram* out);
 

@@ -195,6 +195,9 @@ INSTANTIATE_TEST_SUITE_P(
                       RobotFault{"garbage_run", "--garbage_at=1.0:10", 1},
                       RobotFault{"nan", "--nan_position_at=1.0:2", 0},
                       RobotFault{"nan_run", "--nan_position_at=1.0:10", 1},
+                      // The robot holds after a late answer while its positions are unusable: the
+                      // controller follows the hold from the refused datagrams' Delay and setpoint.
+                      RobotFault{"late_in_nan", "--nan_position_at=1.0:2 --late_answer_at=1.0:1", 0},
                       RobotFault{"jump", "--position_jump_at=1.0:20", 1}),
     [](const auto& info) { return std::string(info.param.name); });
 

@@ -177,6 +177,54 @@ TEST(RsiProtocolTest, EveryParseStatus) {
   EXPECT_STREQ(ToString(RsiParseStatus::kBadNumber), "bad_number");
 }
 
+// What a refused robot datagram still tells: the IPOC (to answer it), the Delay and the setpoint each
+// where readable, positions NaN; nothing from XML that is not well formed or has no readable IPOC.
+TEST(RsiProtocolTest, ReadRefusedKeepsWhatIsReadable) {
+  RsiParser parser;
+  const std::string setpoint =
+      "<ASPos A1=\"1\" A2=\"2\" A3=\"3\" A4=\"4\" A5=\"5\" A6=\"6\"/><ESPos E1=\"4990\" E2=\"1549\"/>";
+  std::string with_setpoint = kRobot;
+  with_setpoint.insert(with_setpoint.find("<IPOC>"), setpoint);
+  std::string nan_position = with_setpoint;
+  nan_position.replace(nan_position.find("A1=\"1.5\""), 8, "A1=\"nan\"");
+  RobotDatagram robot;
+  ASSERT_NE(ParseRobotText(parser, nan_position, &robot), RsiParseStatus::kOk);
+  {
+    cms::testing::AllocationGuard guard;
+    ASSERT_TRUE(parser.ReadRefused(nan_position.data(), nan_position.size(), &robot));
+    EXPECT_EQ(guard.allocations(), 0) << guard.Report();
+  }
+  EXPECT_EQ(robot.ipoc, 123456u);
+  EXPECT_TRUE(robot.has_delay);
+  EXPECT_EQ(robot.delay, 3u);
+  ASSERT_TRUE(robot.has_setpoint);
+  EXPECT_EQ(robot.setpoint_values[0], 4990.0);  // [E1, A1..A6, E2]
+  EXPECT_EQ(robot.setpoint_values[1], 1.0);
+  EXPECT_EQ(robot.setpoint_values[7], 1549.0);
+  EXPECT_TRUE(robot.robot_values.array().isNaN().all());
+
+  // A bad setpoint or Delay is left out, the rest still read.
+  std::string bad_setpoint = nan_position;
+  bad_setpoint.replace(bad_setpoint.rfind("A3=\"3\""), 6, "A3=\"x\"");
+  std::string bad_delay = nan_position;
+  bad_delay.replace(bad_delay.find("D=\"3\""), 5, "D=\"-3\"");
+  ASSERT_TRUE(parser.ReadRefused(bad_setpoint.data(), bad_setpoint.size(), &robot));
+  EXPECT_FALSE(robot.has_setpoint);
+  EXPECT_TRUE(robot.has_delay);
+  ASSERT_TRUE(parser.ReadRefused(bad_delay.data(), bad_delay.size(), &robot));
+  EXPECT_TRUE(robot.has_setpoint);
+  EXPECT_FALSE(robot.has_delay);
+  EXPECT_EQ(robot.delay, 0u);
+
+  robot.ipoc = 99;  // unchanged when nothing is readable
+  for (const std::string& text : {std::string(""), kRobot.substr(0, kRobot.size() - 3),
+                                  std::string("<Rob><IPOC>x</IPOC></Rob>"), std::string("<Rob/>"),
+                                  std::string("<Sen><IPOC>5</IPOC></Sen>")}) {
+    EXPECT_FALSE(parser.ReadRefused(text.data(), text.size(), &robot)) << text;
+    EXPECT_EQ(robot.ipoc, 99u);
+  }
+}
+
 TEST(RsiProtocolTest, FormatRefusesWhatCannotBeParsedBack) {
   char buffer[kMaxDatagramSize];
   CorrectionDatagram correction;
