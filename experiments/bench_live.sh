@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Speed of the live runtime: cms_live (AM by default) against cms_robot_sim --plant=vibration on loopback
 # for --duration seconds of robot time (default 600 s, the bundled city drive repeated with crossfades),
-# once without and once with --realtime. Prints, per run, the answer latency (datagram received to answer
+# once without and once with --realtime. Prints, per run, the answer latency (datagram arrived to answer
 # sent) p50, p99 and max, the preparation and feedback p99, the robot's late answers (and their share of
 # all cycles) and the log's lost records, from the two processes' HDF5 logs.
 #   bash experiments/bench_live.sh [DURATION_S] [MODEL]        (build first: bash scripts/setup.sh)

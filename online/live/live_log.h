@@ -43,7 +43,7 @@ struct LiveRecord {
   // The reference sample this cycle cued (a recording's row, or the count of cueing cycles of a
   // stream); -1 in startup, washout, hold and the fault states.
   std::int64_t reference_index = -1;
-  double latency_answer_s = 0.0;  // datagram received -> answer sent
+  double latency_answer_s = 0.0;  // datagram arrived (kernel time stamp) -> answer sent
   double preparation_s = 0.0;     // Prepare() of the previous cycle (for this answer)
   double feedback_s = 0.0;        // Feedback()
 };

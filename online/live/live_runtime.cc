@@ -302,7 +302,10 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     const auto wait_start = Clock::now();
     while (SecondsSince(wait_start, Clock::now()) < options.robot_timeout_s) {
       event = link.Receive(options.robot_timeout_s);
-      received = Clock::now();
+      // The datagram's arrival, from the kernel's time stamp: a datagram that waited for the end of a
+      // long preparation counts its wait in the answer latency.
+      received = Clock::now() - std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(link.queue_time()));
       if (event == RobotEvent::kDatagram || event == RobotEvent::kError) break;
       if (event == RobotEvent::kUnusable) {
         if (link.answerable()) break;

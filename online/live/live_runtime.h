@@ -4,8 +4,9 @@
 //   (ReferenceSource), runs the control cycle (online/control_cycle.h: measurement guard, estimate,
 //   supervisor, Feedback or braking, safety filter), answers with the absolute correction, pushes the
 //   cycle's record to the logger (online/live/live_log.h), and then prepares the next cycle.
-// Nothing in the cycle allocates, blocks on I/O or waits for a lock; the answer latency (datagram received
-// to answer sent), the preparation and the feedback time of every cycle are measured and logged.
+// Nothing in the cycle allocates, blocks on I/O or waits for a lock; the answer latency (datagram arrived,
+// by the kernel's time stamp, to answer sent), the preparation and the feedback time of every cycle are
+// measured and logged.
 //
 // Session: the robot's first datagram fixes its pose; the supervisor starts in startup (state tracking
 // to x_neut, no cueing) unless the robot already stands there, then cues. At the end of the reference,

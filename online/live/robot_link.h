@@ -54,6 +54,9 @@ class RobotLink {
   bool session_started() const { return session_started_; }
   bool answerable() const { return answerable_; }  // of the last kUnusable
   const RsiParseStatus& last_parse_status() const { return last_status_; }
+  // How long the last received datagram had waited in the socket before Receive() read it
+  // (UdpSocket::last_queue_time).
+  double queue_time() const { return socket_.last_queue_time(); }
 
   // Sends <Sen> with the correction (robot units, [E1, A1..A6, E2]) and the IPOC of the datagram it
   // answers. False if a value is not finite (nothing is sent) or the send failed.

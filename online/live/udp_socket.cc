@@ -5,6 +5,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -56,6 +57,10 @@ void UdpSocket::Open(const UdpAddress& local) {
     ::close(fd);
     throw std::runtime_error("cannot bind UDP socket to " + local.ToString() + ": " + std::strerror(error));
   }
+  // The kernel's arrival time stamp of each datagram (for last_queue_time); without it the queue time
+  // reads 0.
+  const int on = 1;
+  (void)::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on));
   fd_ = fd;
 }
 
@@ -71,11 +76,30 @@ UdpReceiveStatus UdpSocket::Receive(void* buffer, std::size_t capacity, std::siz
   if (fd_ < 0) return UdpReceiveStatus::kError;
   for (int attempt = 0; attempt < 2; ++attempt) {
     sockaddr_in source{};
-    socklen_t length = sizeof(source);
+    iovec data{buffer, capacity};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+    msghdr message{};
+    message.msg_name = &source;
+    message.msg_namelen = sizeof(source);
+    message.msg_iov = &data;
+    message.msg_iovlen = 1;
+    message.msg_control = control;
+    message.msg_controllen = sizeof(control);
     // MSG_TRUNC: the return value is the datagram's real length even if it did not fit.
-    const ssize_t n = ::recvfrom(fd_, buffer, capacity, MSG_TRUNC | MSG_DONTWAIT,
-                                 reinterpret_cast<sockaddr*>(&source), &length);
+    const ssize_t n = ::recvmsg(fd_, &message, MSG_TRUNC | MSG_DONTWAIT);
     if (n >= 0) {
+      last_queue_time_ = 0.0;
+      for (cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr; c = CMSG_NXTHDR(&message, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec arrival;
+          std::memcpy(&arrival, CMSG_DATA(c), sizeof(arrival));
+          timespec now;
+          ::clock_gettime(CLOCK_REALTIME, &now);
+          const double queued = static_cast<double>(now.tv_sec - arrival.tv_sec) +
+                                1e-9 * static_cast<double>(now.tv_nsec - arrival.tv_nsec);
+          last_queue_time_ = std::clamp(queued, 0.0, 1.0);
+        }
+      }
       if (size != nullptr) *size = static_cast<std::size_t>(n);
       if (from != nullptr) from->address = source;
       return static_cast<std::size_t>(n) > capacity ? UdpReceiveStatus::kTruncated

@@ -43,9 +43,15 @@ class UdpSocket {
                            double timeout_s);
   // Returns false if the datagram could not be sent whole.
   bool Send(const void* data, std::size_t size, const UdpAddress& to);
+  // How long the datagram of the last kDatagram or kTruncated Receive() had waited in the socket's
+  // queue before it was read: now minus the kernel's arrival time stamp (SO_TIMESTAMPNS), so that a
+  // latency can be measured from the datagram's arrival rather than from the read. 0 where the kernel
+  // gives no time stamp; clamped to [0, 1] s (the stamp is of the wall clock, which may be stepped).
+  double last_queue_time() const { return last_queue_time_; }
 
  private:
   int fd_ = -1;
+  double last_queue_time_ = 0.0;
 };
 
 // Who may talk (docs/live.md): datagrams from hosts other than the configured one are refused; the

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
+#include <thread>
 
 namespace cms::live {
 namespace {
@@ -68,6 +69,33 @@ TEST(UdpSocketTest, SendReceiveTimeoutAndTruncation) {
   ASSERT_TRUE(receiver.Send("back", 4, from));
   ASSERT_EQ(ReceiveWithin(sender, buffer, sizeof(buffer), &size, &from), UdpReceiveStatus::kDatagram);
   EXPECT_EQ(size, 4u);
+}
+
+// The queue time is the kernel's arrival stamp to the read: a datagram left waiting 30 ms reads at least
+// that, one read at once well under it.
+TEST(UdpSocketTest, QueueTimeIsTheWaitBeforeTheRead) {
+  UdpSocket receiver, sender;
+  receiver.Open(Loopback(0));
+  sender.Open(Loopback(0));
+  char buffer[16];
+  std::size_t size = 0;
+  UdpAddress from;
+  ASSERT_TRUE(sender.Send("a", 1, Loopback(receiver.local_port())));
+  const auto sent = Clock::now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  ASSERT_EQ(ReceiveWithin(receiver, buffer, sizeof(buffer), &size, &from), UdpReceiveStatus::kDatagram);
+  const double since_sent = Seconds(Clock::now() - sent);
+  EXPECT_GE(receiver.last_queue_time(), 0.025);
+  EXPECT_LE(receiver.last_queue_time(), since_sent + 1e-3);
+  // Sent while the receiver waits: read within the wake-up time (a loaded machine: kWaitSlack).
+  std::thread late_sender([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    sender.Send("b", 1, Loopback(receiver.local_port()));
+  });
+  ASSERT_EQ(ReceiveWithin(receiver, buffer, sizeof(buffer), &size, &from), UdpReceiveStatus::kDatagram);
+  late_sender.join();
+  EXPECT_GE(receiver.last_queue_time(), 0.0);
+  EXPECT_LT(receiver.last_queue_time(), kWaitSlack);
 }
 
 TEST(UdpSocketTest, OpenFailsOnABusyPort) {
