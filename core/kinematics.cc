@@ -28,8 +28,10 @@ VecY InertialOutput(const CmsParameters& params, const VecX& x, const VecU& u) {
   return y;
 }
 
-VecY InertialOutputWithJacobian(const CmsParameters& params, const VecX& x, const VecU& u,
-                                OutputJacobian* jacobian) {
+// flatten: the whole jet recursion is inlined here. Without it GCC leaves the jets' 16-element copies as
+// out-of-line calls and this takes over three times as long (docs/model.md, Speed).
+__attribute__((flatten)) VecY InertialOutputWithJacobian(const CmsParameters& params, const VecX& x,
+                                                         const VecU& u, OutputJacobian* jacobian) {
   if (jacobian == nullptr) return InertialOutput(params, x, u);
   OutputJet args[kNx + kNu];
   SeedJets(x, 0, args);  // q, v
@@ -50,7 +52,7 @@ VecY InertialOutputWithJacobian(const CmsParameters& params, const VecX& x, cons
     for (int j = 0; j < kNu; ++j) {
       // d f_i / d u_j = -R_i . d r'' / d u_j; omega_H does not depend on u.
       double d = 0.0;
-      for (int c = 0; c < 3; ++c) d -= m.R(c, i).a * m.accel_input_gain(c, j).a;
+      for (int c = 0; c < 3; ++c) d -= m.R(c, i).a * m.accel_input_gain(c, j);
       (*jacobian)(i, kNx + j) = d;
       (*jacobian)(3 + i, kNx + j) = 0.0;
     }

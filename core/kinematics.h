@@ -31,9 +31,10 @@ struct HeadMotion {
   Vec3T<T> r;              // r_H^W
   Vec3T<T> omega_world;    // omega_W, [omega_W]x = R' R^T
   Vec3T<T> accel_world;    // r''_H^W with v' = u
-  // d r''_H^W / du: r'' is affine in u (column i: z x (r_H - p) for a revolute axis through p,
-  // z for a prismatic one, 0 for the cabin pitch about the head point). Filled on request only.
-  Eigen::Matrix<T, 3, kNumAxes> accel_input_gain;
+  // d r''_H^W / du at the point (its value: a jet's derivative part is not carried): r'' is affine in
+  // u (column i: z x (r_H - p) for a revolute axis through p, z for a prismatic one, 0 for the cabin
+  // pitch about the head point). Filled on request only.
+  Eigen::Matrix<double, 3, kNumAxes> accel_input_gain;
 };
 
 // Forward recursion of orientation, angular velocity, angular acceleration and linear acceleration.

@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "core/kinematics.h"
 
 namespace cms {
@@ -59,6 +61,18 @@ inline Vec3T<T> TimesConstVec(const Mat3T<T>& R, const Vec3& p) {
   return R.col(0) * p[0] + R.col(1) * p[1] + R.col(2) * p[2];
 }
 
+// The value of a scalar: itself for double, the scalar part of a jet.
+inline double ValueOf(double x) { return x; }
+template <typename J>
+inline double ValueOf(const J& x) {
+  return ValueOf(x.a);  // nested jets: the innermost scalar part
+}
+
+template <typename T>
+inline Vec3 ValueOf(const Vec3T<T>& x) {
+  return Vec3(ValueOf(x[0]), ValueOf(x[1]), ValueOf(x[2]));
+}
+
 }  // namespace internal
 
 template <typename T>
@@ -94,12 +108,14 @@ void ComputeHeadMotion(const CmsParameters& params, const T* q, const T* v, cons
   Vec3T<T> omega = Vec3T<T>::Zero();
   Vec3T<T> omega_dot = Vec3T<T>::Zero();
   Vec3T<T> accel = Vec3T<T>::Zero();
-  Vec3T<T> axis_dir[kNumDhAxes], axis_point[kNumDhAxes];  // joint axes, for accel_input_gain
+  Vec3 axis_dir[kNumDhAxes], axis_point[kNumDhAxes];  // joint axes (values), for accel_input_gain
   for (int i = 0; i < kNumDhAxes; ++i) {
     const DhRow& row = params.dh[i];
     const Vec3T<T> z = R.col(2);  // the joint axis of frame i is z_{i-1}
-    axis_dir[i] = z;
-    axis_point[i] = r;
+    if (with_input_gain) {
+      axis_dir[i] = internal::ValueOf<T>(z);
+      axis_point[i] = internal::ValueOf<T>(r);
+    }
     if (row.prismatic) {
       // d = d0 + q_i slides along z_{i-1}: Coriolis term 2 omega x z d' and z d''.
       const T theta = T(row.theta_offset);
@@ -135,11 +151,11 @@ void ComputeHeadMotion(const CmsParameters& params, const T* q, const T* v, cons
   omega += R_h0.col(1) * (v[7] / params.cabin_radius);
   motion->R = internal::TimesRy(R_h0, T(cos(phi)), T(sin(phi)));
   if (with_input_gain) {
+    const Vec3 r_head = internal::ValueOf<T>(r);
     for (int i = 0; i < kNumDhAxes; ++i) {
       const DhRow& row = params.dh[i];
       motion->accel_input_gain.col(i) =
-          row.prismatic ? axis_dir[i]
-                        : Vec3T<T>(row.theta_sign * Cross(axis_dir[i], Vec3T<T>(r - axis_point[i])));
+          row.prismatic ? axis_dir[i] : Vec3(row.theta_sign * axis_dir[i].cross(r_head - axis_point[i]));
     }
     motion->accel_input_gain.col(7).setZero();
   }
