@@ -54,6 +54,7 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
   count("supervisor.max_consecutive_rejected_measurements", 0, &s.max_consecutive_rejected_measurements);
   count("supervisor.max_consecutive_overruns", 1, &s.max_consecutive_overruns);
   count("supervisor.max_consecutive_bad_datagrams", 1, &s.max_consecutive_bad_datagrams);
+  positive("supervisor.late_answer_latency", &s.late_answer_latency_s);
   positive("supervisor.reference_timeout", &s.reference_timeout_s);
   ApplyMeasurementGuardConfig(config, &options->guard);
   ApplyKalmanConfig(config, &options->kalman);

@@ -52,7 +52,7 @@ struct ControlCycleOptions {
 
 // Reads the optional keys supervisor.max_consecutive_qp_failures,
 // supervisor.max_consecutive_rejected_measurements, supervisor.max_consecutive_overruns,
-// supervisor.max_consecutive_bad_datagrams, supervisor.reference_timeout, guard.* (measurement guard),
+// supervisor.max_consecutive_bad_datagrams, supervisor.late_answer_latency, supervisor.reference_timeout, guard.* (measurement guard),
 // kalman.* (state estimator), cycle.neutral_position_tolerance, cycle.rest_velocity_tolerance,
 // rti.brake_deceleration_fraction, rti.state_tracking_w_q (8), rti.state_tracking_w_v (8),
 // rti.command_resolution (8), rti.advanced_step (0: FeedbackPhase::kQp, 1: kPredictor),

@@ -55,6 +55,9 @@ bool SupervisorOptions::IsValid(std::string* why) const {
   }
   if (max_consecutive_overruns < 1) return fail("max_consecutive_overruns must be >= 1");
   if (max_consecutive_bad_datagrams < 1) return fail("max_consecutive_bad_datagrams must be >= 1");
+  if (!(late_answer_latency_s > 0.0) || !std::isfinite(late_answer_latency_s)) {
+    return fail("late_answer_latency_s must be finite and > 0");
+  }
   if (!(reference_timeout_s > 0.0) || !std::isfinite(reference_timeout_s)) {
     return fail("reference_timeout_s must be finite and > 0");
   }
@@ -127,6 +130,10 @@ TransitionReason Supervisor::OnCycle(bool late, double time) {
   overruns_ = late ? overruns_ + 1 : 0;
   if (overruns_ >= options_.max_consecutive_overruns) return Fault(TransitionReason::kOverruns, time);
   return TransitionReason::kNone;
+}
+
+TransitionReason Supervisor::OnAnswer(double latency_s, bool robot_counted_late, double time) {
+  return OnCycle(robot_counted_late || !(latency_s <= options_.late_answer_latency_s), time);
 }
 
 TransitionReason Supervisor::OnRobotDatagram(bool usable, double time) {

@@ -15,7 +15,8 @@
 // Faults: more than `max_consecutive_rejected_measurements` measurements in a row rejected by the
 // measurement guard, a non-finite value in the controller's inputs (estimate, reference, working
 // trajectory), `max_consecutive_qp_failures` QP failures in a row, `max_consecutive_overruns` late cycles
-// in a row, `max_consecutive_bad_datagrams` unusable robot datagrams in a row. A fault state is left only
+// in a row (live: answers later than `late_answer_latency_s` after their datagram, or counted late by the
+// robot), `max_consecutive_bad_datagrams` unusable robot datagrams in a row. A fault state is left only
 // by an explicit Reset(). Every transition is kept, with its time and reason, in a fixed-capacity log.
 //
 // Real time: every call is allocation-free; the log keeps the first `kTransitionLogCapacity` transitions
@@ -65,6 +66,9 @@ struct SupervisorOptions {
   int max_consecutive_rejected_measurements = 3;
   int max_consecutive_overruns = 3;
   int max_consecutive_bad_datagrams = 3;
+  // Live: an answer sent this long after its datagram arrived makes the cycle late (OnAnswer). Half of
+  // t_s leaves the other half as margin to the robot's deadline, its next datagram.
+  double late_answer_latency_s = 0.006;
   // A reference older than this is stale: cueing gives way to a washout.
   double reference_timeout_s = 0.2;
 
@@ -97,6 +101,9 @@ class Supervisor {
   TransitionReason OnEndOfReference(double time);
   TransitionReason OnStopRequest(double time);
   TransitionReason OnCycle(bool late, double time);
+  // Live: the cycle is late if its answer went out more than late_answer_latency_s after the datagram's
+  // arrival, or if the robot counted the previous answer late (its Delay grew).
+  TransitionReason OnAnswer(double latency_s, bool robot_counted_late, double time);
   TransitionReason OnRobotDatagram(bool usable, double time);
   TransitionReason OnAtNeutral(double time);  // the command state is at x_neut, at rest
   TransitionReason OnAtRest(double time);     // the command state is at rest

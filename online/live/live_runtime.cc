@@ -163,10 +163,10 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
   std::array<double, 128> last_second{};
   int in_second = 0;
   long cueing_index = 0;
-  std::uint64_t last_delay = link.datagram().delay;
+  std::uint64_t last_delay = link.datagram().delay;  // late answers the commanded state has followed
+  std::uint64_t seen_delay = last_delay;             // late answers the robot has reported
   double hold_since = -1.0;
   double preparation_s = 0.0;
-  bool overran = false;
   const auto t0 = Clock::now();
   cycle.Prepare();
   const std::int64_t allocations_before = options.allocation_count ? options.allocation_count() : 0;
@@ -174,7 +174,6 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     const double time = c * ts;
     const bool usable = event == RobotEvent::kDatagram;
     cycle.mutable_supervisor().OnRobotDatagram(usable, time);
-    cycle.mutable_supervisor().OnCycle(overran, time);
     const AxisKalmanFilter& kf = cycle.kalman();
     CycleInput in;
     in.time = time;
@@ -189,6 +188,8 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     // A refused datagram whose IPOC was read (answerable) still tells its Delay and setpoint, if they
     // were readable: a hold of the robot is followed even while its positions are unusable.
     const bool readable = usable || (event == RobotEvent::kUnusable && link.answerable());
+    const bool robot_counted_late = readable && link.datagram().delay > seen_delay;
+    if (robot_counted_late) seen_delay = link.datagram().delay;
     if (readable && link.datagram().delay > last_delay) {
       // The robot missed an answer and held its position: the commanded state follows the robot, to
       // its setpoint where it reports one (ASPos/ESPos), else to the measured position, at rest. Until
@@ -229,6 +230,9 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     link.Answer(correction, link.last_ipoc());
     const auto answered = Clock::now();
     const double latency = SecondsSince(received, answered);
+    // A late cycle: this answer left late, or the robot counted an earlier one late. Several in a row
+    // are a fault stop (braking from the next cycle).
+    cycle.mutable_supervisor().OnAnswer(latency, robot_counted_late, time);
 
     const RtiStepStats& last = cycle.controller().last_step();
     const double feedback = out.qp_ran ? last.feedback_time_s : 0.0;
@@ -291,10 +295,10 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     cycle.Prepare(&preview_next);
     const auto prepared = Clock::now();
     preparation_s = SecondsSince(prepare_start, prepared);
-    // The cycle overran if answering and preparing took longer than t_s: the next datagram then waits.
-    // (A datagram that is already waiting is no sign of it: the robot's own clock jitters.)
-    overran = SecondsSince(received, prepared) > ts;
-    if (overran) {
+    // The cycle overran if answering and preparing took longer than t_s: the next datagram then waits
+    // (counted; it is a fault only if answers become late, OnAnswer). A datagram that is already waiting
+    // is no sign of it by itself: the robot's own clock jitters.
+    if (SecondsSince(received, prepared) > ts) {
       ++summary.overruns;
       progress.overruns = summary.overruns;
     }

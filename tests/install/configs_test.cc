@@ -140,6 +140,7 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("supervisor.max_consecutive_overruns", s.max_consecutive_overruns, t.max_consecutive_overruns, &d);
   Compare("supervisor.max_consecutive_bad_datagrams", s.max_consecutive_bad_datagrams,
           t.max_consecutive_bad_datagrams, &d);
+  Compare("supervisor.late_answer_latency", s.late_answer_latency_s, t.late_answer_latency_s, &d);
   Compare("supervisor.reference_timeout", s.reference_timeout_s, t.reference_timeout_s, &d);
   Compare("cycle.initial_state", c.initial_state, e.initial_state, &d);
   Compare("cycle.neutral_position_tolerance", c.neutral_position_tolerance, e.neutral_position_tolerance, &d);

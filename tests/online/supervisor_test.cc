@@ -81,6 +81,28 @@ TEST(Supervisor, OverrunsAndBadDatagramsFault) {
   EXPECT_EQ(b.OnRobotDatagram(false, 2), TransitionReason::kBadRobotDatagrams);
 }
 
+// Live: a cycle is late when its answer leaves after late_answer_latency_s, or when the robot counted an
+// answer late; a slow preparation alone is not.
+TEST(Supervisor, LateAnswersFault) {
+  Supervisor a, b;
+  const double limit = a.options().late_answer_latency_s;
+  EXPECT_DOUBLE_EQ(limit, 0.006);
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(a.OnAnswer(limit, false, i), TransitionReason::kNone);
+  EXPECT_EQ(a.OnAnswer(limit * 1.01, false, 100), TransitionReason::kNone);
+  EXPECT_EQ(a.OnAnswer(1e-4, true, 101), TransitionReason::kNone);
+  EXPECT_EQ(a.OnAnswer(std::numeric_limits<double>::quiet_NaN(), false, 102), TransitionReason::kOverruns);
+  EXPECT_EQ(a.state(), SupervisorState::kFaultBraking);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(b.OnAnswer(0.02, false, i), TransitionReason::kNone);
+  EXPECT_EQ(b.OnAnswer(1e-4, false, 2), TransitionReason::kNone);  // the count restarts
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(b.OnAnswer(0.02, false, 3 + i), TransitionReason::kNone);
+  EXPECT_EQ(b.state(), SupervisorState::kCueing);
+  SupervisorOptions bad;
+  bad.late_answer_latency_s = 0.0;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("late_answer_latency_s"), std::string::npos) << why;
+}
+
 TEST(Supervisor, FaultFromEveryStateBrakesThenHoldsAndOnlyResetRecovers) {
   for (SupervisorState from : {SupervisorState::kStartup, SupervisorState::kCueing,
                                SupervisorState::kWashout, SupervisorState::kHold}) {
