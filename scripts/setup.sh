@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config ccache libeigen3-dev libceres-dev coinor-libipopt-dev
-          libhdf5-dev libgflags-dev libpugixml-dev libgtest-dev libbenchmark-dev time
+          libhdf5-dev libgflags-dev libpugixml-dev libgtest-dev libbenchmark-dev time file
           python3-numpy python3-h5py python3-matplotlib parallel slurmctld slurmd slurm-client munge)
 missing=()
 for p in "${packages[@]}"; do

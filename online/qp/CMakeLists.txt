@@ -1,6 +1,6 @@
 # Structured OCP QP solver (Riccati-based interior point) for the online controller; see docs/qp.md.
 # cms_qp is what the controller links: Eigen only, no HDF5.
-add_library(cms_qp solver_types.cc riccati_ipm_solver_16x8.cc riccati_ipm_solver_22x8.cc)
+add_library(cms_qp solver_types.cc riccati_ipm_solver_16x8.cc riccati_ipm_solver_22x8.cc standard_problems.cc)
 target_link_libraries(cms_qp PUBLIC cms_options)
 
 # HDF5 export/import of QPs (replay of failed online QPs), on io/h5_util.h.

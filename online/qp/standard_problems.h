@@ -220,4 +220,9 @@ OcpQp<NX, 8> MakeStandardProblem(const StandardProblemConfig& config = StandardP
   return qp;
 }
 
+// Both sizes are compiled once, in online/qp/standard_problems.cc (cms_qp): each instantiation costs
+// about 20 s of compile time (docs/build.md).
+extern template OcpQp<16, 8> MakeStandardProblem<16>(const StandardProblemConfig&);
+extern template OcpQp<22, 8> MakeStandardProblem<22>(const StandardProblemConfig&);
+
 }  // namespace cms::qp
