@@ -64,7 +64,9 @@ const char* ToString(TransitionReason reason);
 struct SupervisorOptions {
   int max_consecutive_qp_failures = 3;
   int max_consecutive_rejected_measurements = 3;
-  int max_consecutive_overruns = 3;
+  // Late cycles in a row (OnCycle, OnAnswer): 5, so that one preemption of the machine for two cycles
+  // (which makes up to three late cycles) is ridden out; a controller that cannot keep up still stops.
+  int max_consecutive_overruns = 5;
   int max_consecutive_bad_datagrams = 3;
   // Live: an answer sent this long after its datagram arrived makes the cycle late (OnAnswer). Half of
   // t_s leaves the other half as margin to the robot's deadline, its next datagram.

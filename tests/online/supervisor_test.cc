@@ -73,10 +73,12 @@ TEST(Supervisor, MoreThanTheAllowedRejectedMeasurementsInARowFault) {
 
 TEST(Supervisor, OverrunsAndBadDatagramsFault) {
   Supervisor a, b;
-  for (int i = 0; i < 2; ++i) EXPECT_EQ(a.OnCycle(true, i), TransitionReason::kNone);
-  EXPECT_EQ(a.OnCycle(false, 2), TransitionReason::kNone);
-  for (int i = 0; i < 2; ++i) EXPECT_EQ(a.OnCycle(true, 3 + i), TransitionReason::kNone);
-  EXPECT_EQ(a.OnCycle(true, 5), TransitionReason::kOverruns);
+  const int n = a.options().max_consecutive_overruns;
+  EXPECT_EQ(n, 5);
+  for (int i = 0; i < n - 1; ++i) EXPECT_EQ(a.OnCycle(true, i), TransitionReason::kNone);
+  EXPECT_EQ(a.OnCycle(false, n), TransitionReason::kNone);  // the count restarts
+  for (int i = 0; i < n - 1; ++i) EXPECT_EQ(a.OnCycle(true, n + 1 + i), TransitionReason::kNone);
+  EXPECT_EQ(a.OnCycle(true, 2 * n), TransitionReason::kOverruns);
   for (int i = 0; i < 2; ++i) EXPECT_EQ(b.OnRobotDatagram(false, i), TransitionReason::kNone);
   EXPECT_EQ(b.OnRobotDatagram(false, 2), TransitionReason::kBadRobotDatagrams);
 }
@@ -87,14 +89,17 @@ TEST(Supervisor, LateAnswersFault) {
   Supervisor a, b;
   const double limit = a.options().late_answer_latency_s;
   EXPECT_DOUBLE_EQ(limit, 0.006);
+  ASSERT_EQ(a.options().max_consecutive_overruns, 5);
   for (int i = 0; i < 100; ++i) EXPECT_EQ(a.OnAnswer(limit, false, i), TransitionReason::kNone);
   EXPECT_EQ(a.OnAnswer(limit * 1.01, false, 100), TransitionReason::kNone);
   EXPECT_EQ(a.OnAnswer(1e-4, true, 101), TransitionReason::kNone);
-  EXPECT_EQ(a.OnAnswer(std::numeric_limits<double>::quiet_NaN(), false, 102), TransitionReason::kOverruns);
+  EXPECT_EQ(a.OnAnswer(0.02, false, 102), TransitionReason::kNone);
+  EXPECT_EQ(a.OnAnswer(1e-4, true, 103), TransitionReason::kNone);
+  EXPECT_EQ(a.OnAnswer(std::numeric_limits<double>::quiet_NaN(), false, 104), TransitionReason::kOverruns);
   EXPECT_EQ(a.state(), SupervisorState::kFaultBraking);
-  for (int i = 0; i < 2; ++i) EXPECT_EQ(b.OnAnswer(0.02, false, i), TransitionReason::kNone);
-  EXPECT_EQ(b.OnAnswer(1e-4, false, 2), TransitionReason::kNone);  // the count restarts
-  for (int i = 0; i < 2; ++i) EXPECT_EQ(b.OnAnswer(0.02, false, 3 + i), TransitionReason::kNone);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(b.OnAnswer(0.02, false, i), TransitionReason::kNone);
+  EXPECT_EQ(b.OnAnswer(1e-4, false, 4), TransitionReason::kNone);  // the count restarts
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(b.OnAnswer(0.02, false, 5 + i), TransitionReason::kNone);
   EXPECT_EQ(b.state(), SupervisorState::kCueing);
   SupervisorOptions bad;
   bad.late_answer_latency_s = 0.0;
