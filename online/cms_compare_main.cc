@@ -6,7 +6,10 @@
 // docs/estimation_and_plant.md. It compares like with like: files of different references (another sample
 // time, another recording length, other /y_reference values at the common sample times) are refused with
 // exit code 2 and the reason; files of different models (SM against AM) are compared, and the output says
-// so first. Exit codes (io/cli.h): 0 compared, 2 bad input (a message naming the file or flag).
+// so first. It states each file's sample spacing (for the offline solution its stage length T = m t_s)
+// and says when the offline grid is coarser than the run's: only the optimum on the run's own grid
+// (`cms_offline --stage_steps=1`) is the best achievable motion (docs/gap.md).
+// Exit codes (io/cli.h): 0 compared, 2 bad input (a message naming the file or flag).
 #include <gflags/gflags.h>
 
 #include <cmath>
@@ -231,12 +234,21 @@ int Run() {
             << "- run: `" << FLAGS_run << "` (model " << run.model << ", " << run.time.size()
             << " rows every " << Format(dt_run) << " s)\n"
             << "- offline: `" << FLAGS_offline << "` (model " << offline.model << ", " << offline.time.size()
-            << " rows every " << Format(dt_offline) << " s)\n"
+            << " rows every " << Format(dt_offline) << " s: stages of T = " << Format(dt_offline / dt_run)
+            << " t_s)\n"
             << "- time window: [" << Format(std::max(run_begin, offline_begin)) << ", "
             << Format(std::min(run_end, offline_end)) << "] s (" << rows_run << " run rows, " << rows_offline
             << " offline stages)\n"
             << "- each trajectory is compared against its own /y_reference at its own sample times "
                "(the run at t_s, the offline solution at its stage times)\n";
+  if (dt_offline > dt_run * (1.0 + kUniformSpacingTolerance)) {
+    // The offline optimum on a coarser grid than the run's is not the best achievable motion at the run's
+    // sample times: constant accelerations over T cannot follow what the samples in between carry
+    // (docs/gap.md).
+    std::cout << "- the offline solution's stages are " << Format(dt_offline / dt_run)
+              << " samples long: it is the optimum on that grid, not the best achievable motion at t_s "
+                 "(that is `cms_offline --stage_steps=1`)\n";
+  }
   if (run.model != offline.model) {
     std::cout << "- **the models differ**: the run's controller used " << run.model
               << ", the offline solution " << offline.model

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The main job: sets up and builds (scripts/setup.sh), then on the bundled real recording (a 60 s
-# city drive) evaluates the model at the neutral state, computes the offline optimum (Ipopt) and runs
-# the online RTI controller in closed loop against the vibrating plant, each with the plain (SM) and the
-# augmented (AM) model, compares like with like (SM online with SM offline, AM with AM) and draws the
-# figures of all four runs (scripts/cms_report.py). Outputs go to out/ (or $CMS_OUT_DIR); the last line
-# names the index page of the figures.
+# city drive) evaluates the model at the neutral state, computes the offline optimum on the 12 ms grid
+# (Ipopt; the best achievable motion) and runs the online RTI controller in closed loop against the
+# vibrating plant, each with the plain (SM) and the augmented (AM) model, compares like with like (SM
+# online with SM offline, AM with AM) and draws the figures of all four runs (scripts/cms_report.py).
+# Outputs go to out/ (or $CMS_OUT_DIR); the last line names the index page of the figures.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -18,9 +18,13 @@ echo "== inertial output at the neutral state: f_x f_y f_z omega_x omega_y omega
 echo "== reference: the bundled recording, imported to the head frame at 12 ms"
 "$bin/cms_signal" --bundled --out="$out/city.h5"
 
+# The best achievable motion: the optimum on the controller's own 12 ms grid (--stage_steps=1). The
+# default 48 ms stages (--stage_steps=4) solve four to six times faster but are not a bound for a
+# controller that commands every 12 ms (docs/gap.md).
 for model in sm am; do
-  echo "== offline optimum (${model^^}, whole recording)"
-  "$bin/cms_offline" --reference="$out/city.h5" --out="$out/city_offline_$model.h5" --model=$model --quiet
+  echo "== offline optimum (${model^^}, whole recording, 12 ms stages: the best achievable motion)"
+  "$bin/cms_offline" --reference="$out/city.h5" --out="$out/city_offline_$model.h5" --model=$model \
+    --stage_steps=1 --quiet
 done
 
 for model in sm am; do

@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake pkg-config ccache libeigen3-dev libceres-dev coinor-libipopt-dev
           libhdf5-dev libgflags-dev libpugixml-dev libgtest-dev libbenchmark-dev time file
-          python3-numpy python3-h5py python3-matplotlib parallel slurmctld slurmd slurm-client munge)
+          python3-numpy python3-h5py python3-matplotlib parallel slurmctld slurmd slurm-client munge
+          rt-tests)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

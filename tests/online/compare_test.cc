@@ -331,5 +331,22 @@ TEST_F(CmsCompareCli, SaysWhenTheModelsDiffer) {
             std::string::npos);
 }
 
+TEST_F(CmsCompareCli, SaysEachFilesStageLengthAndWhenTheOfflineGridIsCoarser) {
+  // The fixture's offline solution has 48 ms stages: the optimum on that grid, not the best achievable
+  // motion at 12 ms.
+  const RunResult coarse = RunCompare("--run=" + run_path_ + " --offline=" + offline_path_, false);
+  ASSERT_EQ(coarse.exit_code, 0) << coarse.output;
+  EXPECT_NE(coarse.output.find("stages of T = 4 t_s"), std::string::npos) << coarse.output;
+  EXPECT_NE(coarse.output.find("not the best achievable motion"), std::string::npos) << coarse.output;
+  // An offline solution on the run's own 12 ms grid: stages of one sample, no such line.
+  Trajectory fine = MakeTrajectory(kRunRows, kTs, offline_error_);
+  fine.stage_time = kTs;
+  WriteTrajectory(fine, offline_path_);
+  const RunResult same = RunCompare("--run=" + run_path_ + " --offline=" + offline_path_, false);
+  ASSERT_EQ(same.exit_code, 0) << same.output;
+  EXPECT_NE(same.output.find("stages of T = 1 t_s"), std::string::npos) << same.output;
+  EXPECT_EQ(same.output.find("not the best achievable"), std::string::npos) << same.output;
+}
+
 }  // namespace
 }  // namespace cms
