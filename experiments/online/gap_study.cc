@@ -1,8 +1,8 @@
-// The gap between the online controller and the best achievable motion (docs/results.md, "The gap to
-// the best achievable motion"): for each controller setup (a variant: a preset and config keys over
-// it), each reference and each controller/plant pair, the closed loop's tracking part of eq. (12)
-// (||y - y_hat||^2_{W_y}, mean over the 12 ms samples, the plant's noise-free IMU) against the offline
-// optimum on the 12 ms grid (its motion's output), with the step's timing.
+// The gap between the online controller and the best achievable motion (docs/gap.md): for each
+// controller setup (a variant: a preset and config keys over it), each reference and each
+// controller/plant pair, the closed loop's tracking part of eq. (12) (||y - y_hat||^2_{W_y}, mean over
+// the 12 ms samples, the plant's noise-free IMU aligned with the reference by the plant's pure delays)
+// against the offline optimum on the 12 ms grid (its motion's output), with the step's timing.
 //
 //   cms_gap_study --references=A.h5,B.h5,dlc:80 --out=study.csv [--yardstick_dir=out/yardsticks]
 //                 [--variants=paper,default,...|all] [--pairs=sm:ideal,am:vibration] [--list]
@@ -16,9 +16,12 @@
 #include <gflags/gflags.h>
 #include <sys/stat.h>
 
+#include <array>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -32,6 +35,7 @@
 #include "offline/offline_solver.h"
 #include "offline/offline_trajectory.h"
 #include "online/closed_loop.h"
+#include "online/plant.h"
 #include "online/presets.h"
 #include "online/stage_cost.h"
 
@@ -119,9 +123,29 @@ Reference LoadReference(const std::string& spec, double sample_time) {
   return r;
 }
 
-// The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model.
+// The run's IMU aligned with the reference: channel c of row i is the IMU at row i + d_c, d_c the
+// plant's pure delay of that channel in samples (docs/model.md, "Vibration model": 8, 6, 6 for f and 6
+// for omega_H at 12 ms, none on the ideal plant), as the paper's Table V shifts its measurements by the
+// identified delay. The pure delay is part of the identified response from command to measurement; no
+// controller here models it, and the yardstick (a model's output) has none, so the unaligned IMU would
+// count 72-96 ms of lag as tracking error. The last max d_c rows, which have no aligned IMU, are dropped.
+Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay) {
+  int max_delay = 0;
+  for (const int d : delay) max_delay = std::max(max_delay, d);
+  const Eigen::Index n = run.time.size() - max_delay;
+  if (n < 1) throw InputError("the run is shorter than the plant's delay");
+  Trajectory out;
+  out.time = run.time.head(n);
+  out.y_reference = run.y_reference.topRows(n);
+  out.y_measured.resize(n, kNy);
+  for (int c = 0; c < kNy; ++c) out.y_measured.col(c) = run.y_measured.col(c).segment(delay[c], n);
+  return out;
+}
+
+// The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model,
+// over the samples up to t_end.
 double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
-                       const Eigen::MatrixXd& y_reference_at_ts, bool* converged) {
+                       const Eigen::MatrixXd& y_reference_at_ts, double t_end, bool* converged) {
   const std::string path = FLAGS_yardstick_dir + "/" + ref.name + "_" + (model == OfflineModel::kAm ? "am" : "sm") +
                            "_m" + std::to_string(steps) + ".h5";
   Trajectory plan;
@@ -146,7 +170,7 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
   }
   const Trajectory at_ts = SamplePlanAtSampleTime(p, plan, y_reference_at_ts);
-  return MeanOutputCost(p, at_ts, OutputSource::kModel);
+  return MeanOutputCost(p, at_ts, OutputSource::kModel, -std::numeric_limits<double>::infinity(), t_end);
 }
 
 int Run() {
@@ -230,14 +254,17 @@ int Run() {
         }
         ClosedLoopSummary s;
         const Trajectory run = RunClosedLoop(p, ref.recording, o, &s);
+        const Trajectory felt =
+            AlignedWithReference(run, PlantSimulator(p, o.plant, p.x_neutral()).delay_samples());
+        const double t_end = felt.time(felt.time.size() - 1);
         if (!have_best) {
           bool converged = true;
-          best = OptimumTracking(base, ref, yardstick_model, 1, run.y_reference, &converged);
-          best48 = OptimumTracking(base, ref, yardstick_model, 4, run.y_reference, &converged);
+          best = OptimumTracking(base, ref, yardstick_model, 1, run.y_reference, t_end, &converged);
+          best48 = OptimumTracking(base, ref, yardstick_model, 4, run.y_reference, t_end, &converged);
           all_good = all_good && converged;
           have_best = true;
         }
-        const double online = MeanOutputCost(p, run, OutputSource::kMeasured);
+        const double online = MeanOutputCost(p, felt, OutputSource::kMeasured);
         std::vector<double> step(s.preparation_time_s.size());
         for (std::size_t i = 0; i < step.size(); ++i) step[i] = s.preparation_time_s[i] + s.feedback_time_s[i];
         const TimingStats st = ComputeTimingStats(step);
