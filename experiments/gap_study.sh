@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The online controller's gap to the best achievable motion (docs/results.md, "The gap to the best
-# achievable motion"): builds the references, then runs cms_gap_study over the levers.
+# The online controller's gap to the best achievable motion (docs/gap.md): builds the references, then
+# runs cms_gap_study over the levers.
 # Usage: bash experiments/gap_study.sh [OUT_DIR] [cms_gap_study flags, e.g. --variants=paper,default]
 # Needs a build (bash scripts/setup.sh). The 12 ms optima are solved once and kept in OUT_DIR/yardsticks.
 set -euo pipefail

@@ -85,6 +85,20 @@ std::vector<Variant> Variants() {
       {"default_tight16", "default", "tightening_steps = 16\n", "N_tight = 16"},
       {"default_qp_cold", "default", "rti.qp_warm_start = 0\n", "QP cold start"},
       {"default_qp_primal_dual", "default", "rti.qp_warm_start = 2\n", "QP warm start with multipliers"},
+      {"default_beta0.01", "default", "levenberg_marquardt = 0.01\n", "beta = 0.01"},
+      // The levers that paid together: a 3.84 s horizon pays only with a small beta and no tightening.
+      {"long_small_beta", "default", "horizon = 80\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+       "3.84 s of 48 ms stages, beta = 0.01, alpha = 0"},
+      {"fine16_long", "default",
+       "fine_stages = 16\nhorizon = 92\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+       "16 x 12 ms, then 76 x 48 ms (3.84 s), beta = 0.01, alpha = 0"},
+      {"fine16_long_tightened", "default", "fine_stages = 16\nhorizon = 92\nlevenberg_marquardt = 0.01\n",
+       "fine16_long with the tightening of eq. (14)"},
+      {"fine16_5.8s", "default",
+       "fine_stages = 16\nhorizon = 132\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+       "16 x 12 ms, then 116 x 48 ms (5.76 s), beta = 0.01, alpha = 0"},
+      {"uniform_m1_long", "default", "stage_steps = 1\nhorizon = 320\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+       "320 x 12 ms (3.84 s), beta = 0.01, alpha = 0"},
   };
 }
 
@@ -242,6 +256,7 @@ int Run() {
         ConfigFile keys = ConfigFile::Parse(v.keys, "variant " + v.name);
         ApplyConfig(keys, &p);
         ApplyControlCycleConfig(keys, &o.cycle);
+        ApplyPlantConfig(keys, &o.plant);  // e.g. plant.position_noise = 0: the estimation's share
         keys.CheckAllUsed();
         o.rti = o.cycle.rti;
         if (progress.enabled()) {
