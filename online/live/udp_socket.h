@@ -47,6 +47,9 @@ class UdpSocket {
   // queue before it was read: now minus the kernel's arrival time stamp (SO_TIMESTAMPNS), so that a
   // latency can be measured from the datagram's arrival rather than from the read. 0 where the kernel
   // gives no time stamp; clamped to [0, 1] s (the stamp is of the wall clock, which may be stepped).
+  // Linux enables arrival stamps lazily once the first socket on the machine asks for them: datagrams
+  // of the first moments after that may be stamped at the read and read about 0 (a latency then counts
+  // from the read, as without stamps).
   double last_queue_time() const { return last_queue_time_; }
 
  private:

@@ -80,6 +80,16 @@ TEST(UdpSocketTest, QueueTimeIsTheWaitBeforeTheRead) {
   char buffer[16];
   std::size_t size = 0;
   UdpAddress from;
+  // Linux turns arrival time stamping on lazily (deferred work) once the first socket asks for it: until
+  // then a datagram is stamped when it is read. Wait, bounded, for a probe that shows its queue time.
+  bool stamping = false;
+  for (int probe = 0; probe < 50 && !stamping; ++probe) {
+    ASSERT_TRUE(sender.Send("p", 1, Loopback(receiver.local_port())));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ASSERT_EQ(ReceiveWithin(receiver, buffer, sizeof(buffer), &size, &from), UdpReceiveStatus::kDatagram);
+    stamping = receiver.last_queue_time() >= 0.005;
+  }
+  ASSERT_TRUE(stamping) << "no datagram in 50 carried its kernel arrival time stamp";
   ASSERT_TRUE(sender.Send("a", 1, Loopback(receiver.local_port())));
   const auto sent = Clock::now();
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
