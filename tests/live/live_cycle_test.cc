@@ -80,6 +80,10 @@ void ExpectCyclesNeverAllocate(bool augmented) {
   options.connect_timeout_s = 10.0;
   options.log_path = "/tmp/cms_live_cycle_" + std::to_string(::getpid()) + (augmented ? "_am" : "_sm") + ".h5";
   options.allocation_count = &cms::testing::ThreadAllocationCount;
+  // This test is about allocations, not timing: late cycles on a shared test machine (ctest runs two
+  // tests at once beside the robot, logger and monitor threads) are left to the benchmark, as in the
+  // end-to-end tests.
+  options.cycle.supervisor.max_consecutive_overruns = 1000;
   RecordingReplay reference(p, FirstSeconds(LoadBundledRecording(p.sample_time), 1.0));
   std::atomic<int> answered{0};
   std::thread robot(RobotThread, port, &answered);
