@@ -240,7 +240,8 @@ int main(int argc, char** argv) {
 
   cms::VecAxes q_commanded = q_initial, previous_increment = cms::VecAxes::Zero();
   std::uint64_t delay_count = 0, lost = 0, garbage = 0, nan_sent = 0, foreign = 0, bad_answers = 0,
-                stale_answers = 0, duplicate_answers = 0, limit_violations = 0, send_failures = 0;
+                stale_answers = 0, duplicate_answers = 0, limit_violations = 0, send_failures = 0,
+                own_overruns = 0;
   int consecutive_late = 0;
   bool stopped_late = false;
   char out[cms::live::kMaxDatagramSize + 1];
@@ -249,6 +250,14 @@ int main(int argc, char** argv) {
   timespec send_time = cms::live::MonotonicNow();
   for (long cycle = 0; cycle < cycles; ++cycle) {
     if (!cms::live::SleepUntil(send_time)) break;
+    // A real robot's interpolation cycle never stalls; this emulator, on a shared machine, can. When it
+    // wakes more than half a cycle behind its own schedule, the missed cycles are not sent (robot time
+    // pauses) and the schedule restarts from now: otherwise each missed cycle would be sent at once with
+    // no time left for its answer and counted as the controller's late answer.
+    if (cms::live::SecondsUntil(send_time) < -0.5 * ts) {
+      ++own_overruns;
+      send_time = cms::live::MonotonicNow();
+    }
     const double t = cycle * ts;
     const std::uint64_t ipoc = 1000 + static_cast<std::uint64_t>(cycle) * ipoc_step;
 
@@ -370,12 +379,12 @@ int main(int argc, char** argv) {
 
   const char* status = stopped_late ? "stopped_late" : interrupted ? "interrupted" : "completed";
   std::printf("cms_robot_sim: %ld cycles (%.3f s), %s; late %llu, lost %llu, garbage %llu, nan %llu, "
-              "foreign %llu, bad answers %llu, stale answers %llu, limit violations %llu\n",
+              "foreign %llu, bad answers %llu, stale answers %llu, limit violations %llu, own overruns %llu\n",
               rows, rows * ts, status, static_cast<unsigned long long>(delay_count),
               static_cast<unsigned long long>(lost), static_cast<unsigned long long>(garbage),
               static_cast<unsigned long long>(nan_sent), static_cast<unsigned long long>(foreign),
               static_cast<unsigned long long>(bad_answers), static_cast<unsigned long long>(stale_answers),
-              static_cast<unsigned long long>(limit_violations));
+              static_cast<unsigned long long>(limit_violations), static_cast<unsigned long long>(own_overruns));
 
   if (!FLAGS_log.empty() && rows > 0) {
     cms::Trajectory log;
@@ -421,7 +430,8 @@ int main(int argc, char** argv) {
             {"garbage", garbage},          {"nan_positions", nan_sent},
             {"foreign", foreign},          {"bad_answers", bad_answers},
             {"stale_answers", stale_answers}, {"duplicate_answers", duplicate_answers},
-            {"limit_violations", limit_violations}, {"send_failures", send_failures}};
+            {"limit_violations", limit_violations}, {"send_failures", send_failures},
+            {"own_overruns", own_overruns}};
         for (const auto& [name, value] : counts) cms::h5::WriteAttribute(group, name, static_cast<double>(value));
         cms::h5::WriteAttribute(group, "max_late", static_cast<double>(FLAGS_max_late));
         cms::h5::WriteAttribute(group, "max_late_total", static_cast<double>(FLAGS_max_late_total));

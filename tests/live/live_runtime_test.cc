@@ -206,7 +206,7 @@ TEST_F(LiveSession, SigtermMidRunWashesOutAndExitsZero) {
   WriteRecording(FirstSeconds(LoadBundledRecording(p.sample_time), 20.0), Path("ref.h5"));
   const Result r = Run("--reference=ref.h5 --log=live.h5 --config=live.cfg", "--duration=40 --max_late=5",
                        "", "sleep 3; kill -TERM $lp");
-  EXPECT_EQ(r.live_exit, 0) << r.live_output;
+  EXPECT_EQ(r.live_exit, 0) << r.live_output << r.robot_output;
   EXPECT_NE(r.live_output.find("stop_request"), std::string::npos) << r.live_output;
   ExpectSafeAndLogged(r);
 }
@@ -214,7 +214,7 @@ TEST_F(LiveSession, SigtermMidRunWashesOutAndExitsZero) {
 TEST_F(LiveSession, VehicleStreamEndsWithItsEndOfSessionFlag) {
   const Result r = Run("--vehicle_port=" + std::to_string(port_ + 1) + " --log=live.h5 --config=live.cfg",
                        "--duration=25 --max_late=5", "--reference=ref.h5 --end_flag=true --start_delay=0.5");
-  EXPECT_EQ(r.live_exit, 0) << r.live_output;
+  EXPECT_EQ(r.live_exit, 0) << r.live_output << r.robot_output;
   EXPECT_NE(r.live_output.find("end_of_reference"), std::string::npos) << r.live_output;
   ExpectSafeAndLogged(r);
 }
@@ -223,7 +223,7 @@ TEST_F(LiveSession, VehicleLinkFallingSilentWashesOutAndExitsOne) {
   const Result r = Run("--vehicle_port=" + std::to_string(port_ + 1) + " --log=live.h5 --config=live.cfg",
                        "--duration=25 --max_late=5",
                        "--reference=ref.h5 --end_flag=false --start_delay=0.5 --silence_at=1.0:5");
-  EXPECT_EQ(r.live_exit, 1) << r.live_output;
+  EXPECT_EQ(r.live_exit, 1) << r.live_output << r.robot_output;
   EXPECT_NE(r.live_output.find("reference_stale"), std::string::npos) << r.live_output;
   ExpectSafeAndLogged(r);
 }

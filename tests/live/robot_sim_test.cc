@@ -190,6 +190,31 @@ TEST(RobotSimTest, SigintEndsTheSessionWithTheLogWritten) {
   std::remove(log.c_str());
 }
 
+TEST(RobotSimTest, ItsOwnStallPausesRobotTimeInsteadOfCountingLateAnswers) {
+  // SIGSTOP for 0.3 s (25 cycles) mid-session: without the pause the robot would send the missed cycles
+  // back to back, each with no time left for its answer, and stop after --max_late=5 of them.
+  Responder responder(1000000, false);
+  const std::string log = TempPath("stall.h5"), script = TempPath("stall.sh");
+  {
+    std::FILE* f = std::fopen(script.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fprintf(f,
+                 "'%s/cms_robot_sim' --controller_port=%d --duration=1.5 --max_late=5 --log='%s' & p=$!\n"
+                 "sleep 0.4; kill -STOP $p; sleep 0.3; kill -CONT $p; wait $p\n",
+                 BinDir().c_str(), responder.port(), log.c_str());
+    std::fclose(f);
+  }
+  const cms::testing::CommandResult result = cms::testing::RunProgram("bash", "'" + script + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  H5::H5File file = h5::OpenForReading(log);
+  const H5::Group robot = file.openGroup("robot");
+  EXPECT_GE(h5::ReadDoubleAttribute(robot, "own_overruns"), 1.0) << result.output;
+  EXPECT_LT(h5::ReadDoubleAttribute(robot, "late"), 5.0) << result.output;
+  EXPECT_EQ(ReadTrajectory(log).time.size(), std::lround(std::ceil(1.5 / kSampleTime)));  // no cycle skipped
+  std::remove(log.c_str());
+  std::remove(script.c_str());
+}
+
 TEST(RobotSimTest, BadInputExitsTwo) {
   const std::string program = BinDir() + "/cms_robot_sim";
   EXPECT_EQ(cms::testing::RunProgram(program, "--initial_q=5,1.571,-1.096,0.747,0,0.349,0,1.7").exit_code, 2)
