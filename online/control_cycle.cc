@@ -92,6 +92,12 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     if (!(v >= 0.0)) throw ConfigError(config.Where(budget) + ": key '" + budget + "' must be >= 0");
     options->rti.preparation_budget_s = v;
   }
+  const std::string slow = "rti.injected_iteration_delay";
+  if (config.Has(slow)) {
+    const double v = config.TakeScalar(slow);
+    if (!(v >= 0.0 && v <= 1.0)) throw ConfigError(config.Where(slow) + ": key '" + slow + "' must be in [0, 1] s");
+    options->rti.injected_iteration_delay_s = v;
+  }
   const std::string interval = "qp_dump.min_interval";
   if (config.Has(interval)) {
     const double v = config.TakeScalar(interval);

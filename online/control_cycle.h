@@ -56,7 +56,8 @@ struct ControlCycleOptions {
 // kalman.* (state estimator), cycle.neutral_position_tolerance, cycle.rest_velocity_tolerance,
 // rti.brake_deceleration_fraction, rti.state_tracking_w_q (8), rti.state_tracking_w_v (8),
 // rti.command_resolution (8), rti.advanced_step (0: FeedbackPhase::kQp, 1: kPredictor),
-// rti.max_sqp_iterations, rti.preparation_budget (s), rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
+// rti.max_sqp_iterations, rti.preparation_budget (s), rti.injected_iteration_delay (s, tests: a slow machine),
+// rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
 // qp_dump.min_interval, qp_dump.max_files. Throws ConfigError naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
 

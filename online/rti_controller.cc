@@ -51,6 +51,10 @@ bool RtiOptions::IsValid(std::string* why) const {
     if (why) *why = "max_sqp_iterations must be >= 1 and preparation_budget_s finite and >= 0";
     return false;
   }
+  if (!(injected_iteration_delay_s >= 0.0 && injected_iteration_delay_s <= 1.0)) {
+    if (why) *why = "injected_iteration_delay_s must be in [0, 1] s";
+    return false;
+  }
   if (!(brake_deceleration_fraction > 0.0 && brake_deceleration_fraction <= 1.0)) {
     if (why) *why = "brake_deceleration_fraction must be in (0, 1]";
     return false;
@@ -96,7 +100,8 @@ RtiController<Model>::RtiController(const CmsParameters& params, const RtiOption
       m_(params.stage_steps),
       qp_(params.horizon),
       solution_(params.horizon),
-      solver_(params.horizon, options.qp) {
+      solver_(params.horizon, options.qp),
+      iteration_delay_s_(options.injected_iteration_delay_s) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("RtiController: " + why);
   ValidateParameters(params_);

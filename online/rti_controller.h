@@ -64,6 +64,9 @@ struct RtiOptions {
   // never waits for them, they improve the plan it is taken from).
   int max_sqp_iterations = 1;
   double preparation_budget_s = 0.006;
+  // Fault injection for tests of the deadline-aware loop (a slow machine): every Gauss-Newton iteration
+  // of the preparation lasts at least this long (busy wait). 0 in operation.
+  double injected_iteration_delay_s = 0.0;
   // Accept a QP that stopped at its iteration limit if its residuals are below these (an RTI
   // step needs a good direction, not a converged one); otherwise it is a failure.
   double accept_max_iterations_residual = 1e-4;

@@ -228,6 +228,41 @@ TEST_F(LiveSession, VehicleLinkFallingSilentWashesOutAndExitsOne) {
   ExpectSafeAndLogged(r);
 }
 
+// The deadline-aware preparation (docs/online.md, "Advanced-step feedback") on a simulated slow machine:
+// every Gauss-Newton iteration lasts at least 4 ms and up to 4 may run in one preparation. Within the
+// 6 ms budget the loop runs one (a second would end past it), the answers go out in time and the
+// session ends normally; without the budget the preparations last 16 ms, longer than the cycle, and
+// the robot stops after its late answers.
+TEST_F(LiveSession, DeadlineAwareIterationsNeverMakeTheAnswerLate) {
+  std::ofstream(Path("slow.cfg")) << "cycle.neutral_position_tolerance = 0.01\n"
+                                     "cycle.rest_velocity_tolerance = 0.001\n"
+                                     "supervisor.max_consecutive_overruns = 1000\n"
+                                     "rti.max_sqp_iterations = 4\n"
+                                     "rti.injected_iteration_delay = 0.004\n";
+  std::ofstream(Path("unbounded.cfg")) << Slurp(Path("slow.cfg")) << "rti.preparation_budget = 1\n";
+  const Result in_budget = Run("--reference=ref.h5 --log=live.h5 --config=slow.cfg", "--duration=25 --max_late=20");
+  EXPECT_EQ(in_budget.live_exit, 0) << in_budget.live_output << in_budget.robot_output;
+  EXPECT_NE(in_budget.live_output.find("end_of_reference"), std::string::npos) << in_budget.live_output;
+  ExpectSafeAndLogged(in_budget);
+  // The robot's late answers during the session: its log without the final run of them, the cycles
+  // after cms_live ended (it keeps sending until --max_late).
+  const auto late_in_session = [&] {
+    const Eigen::VectorXd late = h5::ReadVector(h5::OpenForReading(Path("robot.h5")), "robot/late");
+    Eigen::Index end = late.size();
+    while (end > 0 && late(end - 1) != 0.0) --end;
+    return late.head(end).sum();
+  };
+  const long reference_cycles = std::lround(2.0 / DefaultParameters().sample_time);
+  // Late answers are this shared machine's stalls, a few at most, never the preparation's.
+  EXPECT_LE(late_in_session(), 10.0) << in_budget.robot_output;
+  const Result unbounded =
+      Run("--reference=ref.h5 --log=live.h5 --config=unbounded.cfg", "--duration=25 --max_late=20");
+  EXPECT_EQ(unbounded.live_exit, 1) << unbounded.live_output;
+  EXPECT_EQ(unbounded.live_output.find("end_of_reference"), std::string::npos) << unbounded.live_output;
+  // The robot stopped on late answers before the reference was through.
+  EXPECT_LT(ReadTrajectory(Path("robot.h5")).time.size(), reference_cycles) << unbounded.robot_output;
+}
+
 TEST(CmsLive, BadInputIsExitTwo) {
   for (const char* args : {"--bogus_flag=1", "", "--reference=x.h5 --vehicle_port=5000",
                            "--reference=/nonexistent.h5", "--vehicle_port=70000", "--reference=a.h5 extra"}) {
