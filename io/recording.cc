@@ -34,6 +34,29 @@ bool HasSuffix(const std::string& path, const std::string& suffix) {
   });
 }
 
+Recording HoldLastSample(const Recording& r, double seconds) {
+  if (!(std::isfinite(seconds) && seconds >= 0.0)) {
+    throw InputError("end hold: " + std::to_string(seconds) + " s: expected a finite number >= 0");
+  }
+  const Eigen::Index n = r.size();
+  if (n < 1) throw InputError("end hold: the recording is empty");
+  const Eigen::Index extra = static_cast<Eigen::Index>(std::lround(seconds / r.sample_time));
+  Recording out = r;
+  out.time.resize(n + extra);
+  out.specific_force.resize(n + extra, 3);
+  out.angular_velocity.resize(n + extra, 3);
+  out.time.head(n) = r.time;
+  out.specific_force.topRows(n) = r.specific_force;
+  out.angular_velocity.topRows(n) = r.angular_velocity;
+  for (Eigen::Index i = n; i < n + extra; ++i) {
+    out.time(i) = r.time(0) + static_cast<double>(i) * r.sample_time;
+    out.specific_force.row(i) = r.specific_force.row(n - 1);
+    out.angular_velocity.row(i) = r.angular_velocity.row(n - 1);
+  }
+  out.numeric_attributes["end_hold"] = static_cast<double>(extra) * r.sample_time;
+  return out;
+}
+
 void ValidateRecording(const Recording& r, const std::string& where) {
   if (!(std::isfinite(r.sample_time) && r.sample_time > 0.0)) {
     throw InputError(where + ": sample_time must be positive and finite, got " +

@@ -49,6 +49,14 @@ void WriteRecording(const Recording& recording, const std::string& path);
 void WriteRecordingH5(const Recording& recording, const std::string& path);
 void WriteRecordingCsv(const Recording& recording, const std::string& path);
 
+// The recording followed by `seconds` more of its last sample held (rounded to whole samples): what a
+// controller that holds the last reference sample beyond the end (online/closed_loop.h) assumes follows.
+// An offline optimum of the held recording, compared over the original samples, does not profit from
+// knowing that the signal ends, which the optimum of the recording itself does (docs/gap.md, "The
+// recording's end"). The attribute "end_hold" records the seconds added. Throws InputError if
+// `seconds` is negative or not finite.
+Recording HoldLastSample(const Recording& recording, double seconds);
+
 // True if `path` ends with `suffix` ignoring ASCII case.
 bool HasSuffix(const std::string& path, const std::string& suffix);
 

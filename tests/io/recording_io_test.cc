@@ -65,6 +65,23 @@ Trajectory RandomTrajectory(int n, bool closed_loop, unsigned seed) {
   return t;
 }
 
+TEST(RecordingIo, HoldLastSampleKeepsTheRecordingAndRepeatsItsLastRow) {
+  const Recording r = RandomRecording(50, 7);
+  const Recording held = HoldLastSample(r, 0.5);  // 0.5 s = 41.67 samples: 42
+  ASSERT_EQ(held.size(), 50 + 42);
+  ValidateRecording(held, "held");  // uniform time, finite, matching sizes
+  EXPECT_EQ(held.specific_force.topRows(50), r.specific_force);
+  EXPECT_EQ(held.angular_velocity.topRows(50), r.angular_velocity);
+  for (int i = 50; i < held.size(); ++i) {
+    EXPECT_EQ(held.specific_force.row(i), r.specific_force.row(49)) << i;
+    EXPECT_EQ(held.angular_velocity.row(i), r.angular_velocity.row(49)) << i;
+  }
+  EXPECT_DOUBLE_EQ(held.numeric_attributes.at("end_hold"), 42 * 0.012);
+  EXPECT_EQ(HoldLastSample(r, 0.0).size(), 50);
+  EXPECT_THROW(HoldLastSample(r, -1.0), InputError);
+  EXPECT_THROW(HoldLastSample(r, std::nan("")), InputError);
+}
+
 TEST(RecordingIo, HdfRoundTripIsExactAndUsesSpecNames) {
   Recording r = RandomRecording(50, 1);
   r.string_attributes["source"] = "unit test";
