@@ -168,6 +168,8 @@ void ApplyConfig(ConfigFile& config, CmsParameters* p) {
   take_int("stage_steps", &p->stage_steps, kMaxStageSteps);
   take_int("horizon", &p->horizon, kMaxHorizon);
   take_int("fine_stages", &p->fine_stages, kMaxHorizon);
+  take_int("coarse_stages", &p->coarse_stages, kMaxHorizon);
+  take_int("coarse_stage_steps", &p->coarse_stage_steps, kMaxStageSteps);
   take_dh("dh_a", [](DhRow& r) -> double& { return r.a; });
   take_dh("dh_d", [](DhRow& r) -> double& { return r.d; });
   take_dh("dh_alpha", [](DhRow& r) -> double& { return r.alpha; });

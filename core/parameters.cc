@@ -89,6 +89,13 @@ void ValidateParameters(const CmsParameters& p) {
   if (p.fine_stages < 0 || p.fine_stages > p.horizon) {
     throw ConfigError("parameter 'fine_stages' must be in [0, horizon]");
   }
+  if (p.coarse_stages < 0 || p.coarse_stages > p.horizon - p.fine_stages) {
+    throw ConfigError("parameter 'coarse_stages' (" + std::to_string(p.coarse_stages) +
+                      ") must be in [0, horizon - fine_stages] = [0, " + std::to_string(p.horizon - p.fine_stages) +
+                      "]: a shorter horizon needs fine_stages and coarse_stages of its own (docs/online.md, "
+                      "\"The stage grid\")");
+  }
+  if (p.coarse_stage_steps < 1) throw ConfigError("parameter 'coarse_stage_steps' must be >= 1");
   for (int i = 0; i < kNumDhAxes; ++i) {
     const DhRow& r = p.dh[i];
     if (!std::isfinite(r.a) || !std::isfinite(r.d) || !std::isfinite(r.alpha) ||

@@ -41,10 +41,15 @@ struct CmsParameters {
   // docs/model.md: timing.
   double sample_time = 0.012;  // t_s
   int stage_steps = 4;         // m, stage length T = m t_s
-  int horizon = 60;            // N
-  // docs/online.md, "Stage grid" (online only): the first fine_stages of the N stages are one sample
-  // t_s long, the others m t_s; 0 is the paper's uniform grid t0 + k T.
-  int fine_stages = 0;
+  // N. The default grid (docs/online.md, "The stage grid" and "Presets"): 16 stages of 12 ms, 56 of
+  // 48 ms, 20 of 96 ms, a 4.8 s horizon; the paper's is N = 60 uniform stages of 48 ms (2.88 s).
+  int horizon = 92;
+  // docs/online.md, "The stage grid" (online only): the first fine_stages of the N stages are one
+  // sample t_s long, the last coarse_stages are coarse_stage_steps samples long, the others m t_s;
+  // fine_stages = coarse_stages = 0 is the paper's uniform grid t0 + k T.
+  int fine_stages = 16;
+  int coarse_stages = 20;
+  int coarse_stage_steps = 8;
 
   // docs/model.md, "Frames and signs": kinematics.
   std::array<DhRow, kNumDhAxes> dh;  // Table I
@@ -67,19 +72,27 @@ struct CmsParameters {
   std::array<VibrationChannel, 3> vibration;
   double angular_velocity_delay = 0.072;
 
-  // docs/model.md, eq. (14) and Sec. III-D (online only).
-  int tightening_steps = 8;        // N_tight
-  double tightening_alpha = 0.10;  // alpha
-  double levenberg_marquardt = 1.0;  // beta
+  // docs/model.md, eq. (14) and Sec. III-D (online only). The defaults depart from the paper's
+  // alpha = 0.1 and beta = 1 (docs/online.md, "Presets"; docs/gap.md has the measurements): with
+  // beta = 1 a longer horizon tracks worse, and the tightening costs tracking while the safety filter,
+  // not the tightening, keeps every command within Table II.
+  int tightening_steps = 8;         // N_tight
+  double tightening_alpha = 0.0;    // alpha (paper: 0.1)
+  double levenberg_marquardt = 0.01;  // beta (paper: 1)
 
   // The stage length T = m t_s.
   double stage_time() const { return stage_steps * sample_time; }
   // The online stage grid: samples t_s from the start of stage 0 to the start of stage k (0 <= k <= N),
   // and the samples of stage k.
   int stage_offset(int k) const {
-    return k <= fine_stages ? k : fine_stages + (k - fine_stages) * stage_steps;
+    if (k <= fine_stages) return k;
+    const int coarse_start = horizon - coarse_stages;  // the first coarse stage
+    if (k <= coarse_start) return fine_stages + (k - fine_stages) * stage_steps;
+    return fine_stages + (coarse_start - fine_stages) * stage_steps + (k - coarse_start) * coarse_stage_steps;
   }
-  int steps_of_stage(int k) const { return k < fine_stages ? 1 : stage_steps; }
+  int steps_of_stage(int k) const {
+    return k < fine_stages ? 1 : k < horizon - coarse_stages ? stage_steps : coarse_stage_steps;
+  }
   // The online prediction horizon, t_s stage_offset(N) [s].
   double horizon_time() const { return stage_offset(horizon) * sample_time; }
   // Upright rest value of the specific force f0 = (0, 0, -|g|) (docs/model.md, "Vibration model").

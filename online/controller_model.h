@@ -32,19 +32,23 @@ class PlainStageModel {
 
   PlainStageModel(const CmsParameters& params, int stage_steps)
       : params_(params),
+        m_(stage_steps),
         A_m_(StageTransitionA(params.sample_time, stage_steps)),
         B_m_(StageTransitionB(params.sample_time, stage_steps)),
         A_1_(StageTransitionA(params.sample_time, 1)),
-        B_1_(StageTransitionB(params.sample_time, 1)) {}
+        B_1_(StageTransitionB(params.sample_time, 1)),
+        A_c_(StageTransitionA(params.sample_time, params.coarse_stage_steps)),
+        B_c_(StageTransitionB(params.sample_time, params.coarse_stage_steps)) {}
 
   // A stage of m samples.
   void Linearize(const State& x, const VecU& u, LinearizedStage<kNx>* out) const {
-    Linearize(x, u, /*one_sample=*/false, out);
+    Linearize(x, u, m_, out);
   }
-  // A stage of m samples, or of one sample (the fine stages of the online grid).
-  void Linearize(const State& x, const VecU& u, bool one_sample, LinearizedStage<kNx>* out) const {
-    const MatXX& A = one_sample ? A_1_ : A_m_;
-    const MatXU& B = one_sample ? B_1_ : B_m_;
+  // A stage of `steps` samples, one of the online grid's lengths (CmsParameters::steps_of_stage): 1
+  // (its fine stages), m, or else coarse_stage_steps (its coarse stages).
+  void Linearize(const State& x, const VecU& u, int steps, LinearizedStage<kNx>* out) const {
+    const MatXX& A = steps == 1 ? A_1_ : steps == m_ ? A_m_ : A_c_;
+    const MatXU& B = steps == 1 ? B_1_ : steps == m_ ? B_m_ : B_c_;
     out->x_next = A * x + B * u;
     out->A = A;
     out->B = B;
@@ -65,10 +69,13 @@ class PlainStageModel {
 
  private:
   CmsParameters params_;
+  int m_;
   MatXX A_m_;
   MatXU B_m_;
   MatXX A_1_;
   MatXU B_1_;
+  MatXX A_c_;
+  MatXU B_c_;
 };
 
 class AugmentedStageModel {
@@ -78,17 +85,22 @@ class AugmentedStageModel {
   using State = VecXAug;
 
   AugmentedStageModel(const CmsParameters& params, int stage_steps)
-      : stage_(params, stage_steps), sample_(params, 1) {}
+      : m_(stage_steps),
+        stage_(params, stage_steps),
+        sample_(params, 1),
+        coarse_(params, params.coarse_stage_steps) {}
 
   // A stage of m samples.
   void Linearize(const State& x, const VecU& u, LinearizedStage<kNxAug>* out) const {
-    Linearize(x, u, /*one_sample=*/false, out);
+    Linearize(x, u, m_, out);
   }
-  // A stage of m samples, or of one sample (the fine stages of the online grid).
-  void Linearize(const State& x, const VecU& u, bool one_sample, LinearizedStage<kNxAug>* out) const {
+  // A stage of `steps` samples, one of the online grid's lengths (CmsParameters::steps_of_stage): 1
+  // (its fine stages), m, or else coarse_stage_steps (its coarse stages).
+  void Linearize(const State& x, const VecU& u, int steps, LinearizedStage<kNxAug>* out) const {
     StageJacobian d_next;
     AugOutputJacobian d_y;
-    (one_sample ? sample_ : stage_).Stage(x, u, &out->x_next, &d_next, &out->y, &d_y);
+    const AugmentedModel& model = steps == 1 ? sample_ : steps == m_ ? stage_ : coarse_;
+    model.Stage(x, u, &out->x_next, &d_next, &out->y, &d_y);
     out->A = d_next.leftCols<kNxAug>();
     out->B = d_next.rightCols<kNu>();
     out->C_x = d_y.leftCols<kNxAug>();
@@ -113,8 +125,10 @@ class AugmentedStageModel {
   }
 
  private:
+  int m_;
   AugmentedModel stage_;   // m sub-steps: the stage transition
   AugmentedModel sample_;  // one sub-step: the shift by t_s
+  AugmentedModel coarse_;  // coarse_stage_steps sub-steps: the coarse stages at the horizon's end
 };
 
 }  // namespace cms

@@ -1,9 +1,11 @@
 // Named setups of the online controller (docs/online.md, "Presets"), applied before a user's config
 // file (whose keys then override them):
-//   default  the built-in setup: the paper's grid (N = 60 uniform stages of 48 ms) with the QP in
-//            the preparation (advanced step, docs/online.md "Advanced-step feedback");
-//   paper    the paper's Sec. VII controller: the same grid, the QP in the feedback phase (the
-//            real-time iteration of Sec. III-D as published).
+//   default  the built-in setup: a graded grid of N = 92 stages (16 x 12 ms, 56 x 48 ms, 20 x 96 ms:
+//            4.8 s), beta = 0.01, no tightening (alpha = 0), the QP in the preparation (advanced step,
+//            docs/online.md "Advanced-step feedback"), chosen from the gap study (docs/gap.md);
+//   paper    the paper's Sec. VII controller: N = 60 uniform stages of 48 ms (2.88 s), beta = 1,
+//            alpha = 0.1 over N_tight = 8, the QP in the feedback phase (the real-time iteration of
+//            Sec. III-D as published).
 #pragma once
 
 #include <string>

@@ -282,7 +282,7 @@ void RtiController<Model>::Prepare() {
     const VecU& u = u_bar_[k];
     const int steps = params_.steps_of_stage(k);
     const double s = steps / horizon_samples;
-    model_.Linearize(x, u, /*one_sample=*/steps == 1, &lin_);
+    model_.Linearize(x, u, steps, &lin_);
     const Eigen::Matrix<double, kNy, NX> WC_x = wy2.asDiagonal() * lin_.C_x;
     const Eigen::Matrix<double, kNy, kNu> WC_u = wy2.asDiagonal() * lin_.C_u;
     auto& Q = qp_.Q[k];
@@ -308,10 +308,17 @@ void RtiController<Model>::Prepare() {
     qp_.b[k] = lin_.x_next - x_bar_[k + 1];
     qp_.u_lower[k] = -lim.u_max - u;
     qp_.u_upper[k] = lim.u_max - u;
-    if (k > 0) {
+    if (k > 0 && params_.stage_offset(k) >= m_) {
       const double t = tightening(k);
       qp_.x_lower[k].template head<kNx>() = x_min + t * (x_max - x_min) - x.template head<kNx>();
       qp_.x_upper[k].template head<kNx>() = x_max - t * (x_max - x_min) - x.template head<kNx>();
+    } else if (k > 0) {
+      // A fine stage's node less than one stage T ahead: unbounded, as between the nodes of the
+      // uniform grid (docs/online.md, "The stage grid"). From an estimate at a limit and moving out of
+      // it, a bound 12 ms ahead is out of reach with |u| <= u_max (the QP would be infeasible); the
+      // safety filter keeps every command within the limits.
+      qp_.x_lower[k].template head<kNx>().setConstant(-std::numeric_limits<double>::infinity());
+      qp_.x_upper[k].template head<kNx>().setConstant(std::numeric_limits<double>::infinity());
     }
   }
   // Terminal stage: l_N = ||x_N - x_hat_N||^2_{W_xN} (eq. 13), |v_N| <= v_max,N.

@@ -10,8 +10,9 @@
 // A reference is a recording file or dlc:SPEED, the double lane change of io/vehicle_maneuver.h at SPEED
 // km/h. The plant decides the yardstick: the ideal plant's is the SM optimum, the vibrating plant's the
 // AM optimum (the best motion each plant can give, measured with the model that is that plant). The
-// optima are solved once (cms_offline's defaults, --stage_steps=1 and 4) and kept in --yardstick_dir as
-// <reference>_<model>_m<steps>.h5. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a
+// optima are solved once (cms_offline's defaults, --stage_steps=1 and 4) on the reference with its last
+// sample held for --end_hold seconds (10 by default), and kept in --yardstick_dir as
+// <reference>_<model>_m<steps>_hold<seconds>.h5. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a
 // run left the limits or fell back, 2 bad input.
 #include <gflags/gflags.h>
 #include <sys/stat.h>
@@ -46,6 +47,9 @@ DEFINE_string(variants, "all", "comma-separated variant names, or all (see --lis
 DEFINE_string(pairs, "sm:ideal,am:vibration", "comma-separated controller:plant pairs");
 DEFINE_bool(list, false, "print the variants and their config keys, then exit");
 DEFINE_string(custom, "", "one more variant, custom, of preset default: config keys separated by ';'");
+DEFINE_double(end_hold, 10.0,
+              "seconds of the reference's last sample held after its end for the offline optima (compared "
+              "over the original samples; 0: the recording as it is; docs/gap.md, \"The recording's end\")");
 
 namespace cms {
 namespace {
@@ -62,43 +66,52 @@ std::string Fine(int fine, int horizon_samples = 240, int m = 4) {
          std::to_string(fine + (horizon_samples - fine) / m) + "\n";
 }
 
-// The levers of docs/results.md. The horizon stays 2.88 s (240 samples) unless the lever is N.
+// The levers of docs/gap.md. Each lever but the default and the paper's setup is measured on the paper's
+// grid with the advanced step (preset paper, rti.advanced_step = 1, written out below), so that it
+// changes one thing from there; the default's own levers start from the default. The horizon stays 2.88 s
+// (240 samples) unless the lever is N.
 std::vector<Variant> Variants() {
-  const std::string adv = "rti.advanced_step = 1\n";
+  const std::string base = "rti.advanced_step = 1\n";  // over preset paper
+  const std::string long_keys = "levenberg_marquardt = 0.01\ntightening_alpha = 0\n";
   return {
       {"paper", "paper", "", "the paper's RTI: 60 uniform 48 ms stages, the QP in the feedback"},
-      {"paper_advanced", "paper", adv, "the paper's grid, the QP in the preparation"},
-      {"uniform_m2", "paper", adv + "stage_steps = 2\nhorizon = 120\n", "120 uniform 24 ms stages"},
-      {"uniform_m1", "paper", adv + "stage_steps = 1\nhorizon = 240\n", "240 uniform 12 ms stages"},
-      {"fine8", "paper", adv + Fine(8), "8 x 12 ms, then 58 x 48 ms"},
-      {"fine16", "paper", adv + Fine(16), "16 x 12 ms, then 56 x 48 ms"},
-      {"fine32", "paper", adv + Fine(32), "32 x 12 ms, then 52 x 48 ms"},
-      {"fine48", "paper", adv + Fine(48), "48 x 12 ms, then 48 x 48 ms"},
-      {"fine96", "paper", adv + Fine(96), "96 x 12 ms, then 36 x 48 ms"},
-      {"default", "default", "", "the default"},
-      {"default_h2.0", "default", "horizon = 42\n", "the default's grid, 2.02 s horizon"},
-      {"default_h3.8", "default", "horizon = 80\n", "the default's grid, 3.84 s horizon"},
-      {"default_sqp2", "default", "rti.max_sqp_iterations = 2\n", "two Gauss-Newton iterations when they fit"},
-      {"default_beta0.1", "default", "levenberg_marquardt = 0.1\n", "beta = 0.1"},
-      {"default_beta10", "default", "levenberg_marquardt = 10\n", "beta = 10"},
-      {"default_no_tightening", "default", "tightening_alpha = 0\n", "alpha = 0 (no tightening, eq. 14)"},
-      {"default_tight16", "default", "tightening_steps = 16\n", "N_tight = 16"},
-      {"default_qp_cold", "default", "rti.qp_warm_start = 0\n", "QP cold start"},
-      {"default_qp_primal_dual", "default", "rti.qp_warm_start = 2\n", "QP warm start with multipliers"},
-      {"default_beta0.01", "default", "levenberg_marquardt = 0.01\n", "beta = 0.01"},
-      // The levers that paid together: a 3.84 s horizon pays only with a small beta and no tightening.
-      {"long_small_beta", "default", "horizon = 80\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
-       "3.84 s of 48 ms stages, beta = 0.01, alpha = 0"},
-      {"fine16_long", "default",
-       "fine_stages = 16\nhorizon = 92\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+      {"paper_advanced", "paper", base, "the paper's grid, the QP in the preparation"},
+      {"uniform_m2", "paper", base + "stage_steps = 2\nhorizon = 120\n", "120 uniform 24 ms stages"},
+      {"uniform_m1", "paper", base + "stage_steps = 1\nhorizon = 240\n", "240 uniform 12 ms stages"},
+      {"fine8", "paper", base + Fine(8), "8 x 12 ms, then 58 x 48 ms"},
+      {"fine16", "paper", base + Fine(16), "16 x 12 ms, then 56 x 48 ms"},
+      {"fine32", "paper", base + Fine(32), "32 x 12 ms, then 52 x 48 ms"},
+      {"fine48", "paper", base + Fine(48), "48 x 12 ms, then 48 x 48 ms"},
+      {"fine96", "paper", base + Fine(96), "96 x 12 ms, then 36 x 48 ms"},
+      {"paper_adv_h2.0", "paper", base + "horizon = 42\n", "the paper's grid, 2.02 s horizon"},
+      {"paper_adv_h3.8", "paper", base + "horizon = 80\n", "the paper's grid, 3.84 s horizon"},
+      {"paper_adv_sqp2", "paper", base + "rti.max_sqp_iterations = 2\n", "two Gauss-Newton iterations when they fit"},
+      {"paper_adv_beta0.1", "paper", base + "levenberg_marquardt = 0.1\n", "beta = 0.1"},
+      {"paper_adv_beta0.01", "paper", base + "levenberg_marquardt = 0.01\n", "beta = 0.01"},
+      {"paper_adv_beta10", "paper", base + "levenberg_marquardt = 10\n", "beta = 10"},
+      {"paper_adv_no_tightening", "paper", base + "tightening_alpha = 0\n", "alpha = 0 (no tightening, eq. 14)"},
+      {"paper_adv_tight16", "paper", base + "tightening_steps = 16\n", "N_tight = 16"},
+      {"paper_adv_qp_cold", "paper", base + "rti.qp_warm_start = 0\n", "QP cold start"},
+      {"paper_adv_qp_primal_dual", "paper", base + "rti.qp_warm_start = 2\n", "QP warm start with multipliers"},
+      // The levers that pay together: a longer horizon pays only with a small beta and no tightening.
+      {"long_small_beta", "paper", base + "horizon = 80\n" + long_keys, "3.84 s of 48 ms stages, beta = 0.01, alpha = 0"},
+      {"fine16_long", "paper", base + "fine_stages = 16\nhorizon = 92\n" + long_keys,
        "16 x 12 ms, then 76 x 48 ms (3.84 s), beta = 0.01, alpha = 0"},
-      {"fine16_long_tightened", "default", "fine_stages = 16\nhorizon = 92\nlevenberg_marquardt = 0.01\n",
+      {"fine16_long_tightened", "paper", base + "fine_stages = 16\nhorizon = 92\nlevenberg_marquardt = 0.01\n",
        "fine16_long with the tightening of eq. (14)"},
-      {"fine16_5.8s", "default",
-       "fine_stages = 16\nhorizon = 132\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+      {"fine16_4.8s", "paper", base + "fine_stages = 16\nhorizon = 112\n" + long_keys,
+       "16 x 12 ms, then 96 x 48 ms (4.8 s), beta = 0.01, alpha = 0"},
+      {"fine16_5.8s", "paper", base + "fine_stages = 16\nhorizon = 132\n" + long_keys,
        "16 x 12 ms, then 116 x 48 ms (5.76 s), beta = 0.01, alpha = 0"},
-      {"uniform_m1_long", "default", "stage_steps = 1\nhorizon = 320\nlevenberg_marquardt = 0.01\ntightening_alpha = 0\n",
+      {"graded_5.8s", "paper",
+       base + "fine_stages = 16\nhorizon = 102\ncoarse_stages = 30\ncoarse_stage_steps = 8\n" + long_keys,
+       "16 x 12 ms, 56 x 48 ms, then 30 x 96 ms (5.76 s), beta = 0.01, alpha = 0"},
+      {"uniform_m1_long", "paper", base + "stage_steps = 1\nhorizon = 320\n" + long_keys,
        "320 x 12 ms (3.84 s), beta = 0.01, alpha = 0"},
+      {"default", "default", "", "the default: 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.01, alpha = 0"},
+      {"default_beta1", "default", "levenberg_marquardt = 1\n", "the default with the paper's beta = 1"},
+      {"default_tightened", "default", "tightening_alpha = 0.1\n", "the default with the tightening of eq. (14)"},
+      {"default_sqp2", "default", "rti.max_sqp_iterations = 2\n", "the default, two Gauss-Newton iterations when they fit"},
   };
 }
 
@@ -157,11 +170,17 @@ Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy
 }
 
 // The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model,
-// over the samples up to t_end.
+// over the samples up to t_end. The optimum is of the reference with its last sample held for
+// --end_hold seconds: the closed loop's controller assumes that the last sample continues (it holds it in
+// its preview), and an optimum that knows the signal stops would give up the last seconds' sustained cues
+// for a cheaper end, which no controller without that knowledge could do.
 double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
-                       const Eigen::MatrixXd& y_reference_at_ts, double t_end, bool* converged) {
+                       double t_end, bool* converged) {
+  const Recording held = HoldLastSample(ref.recording, FLAGS_end_hold);
+  char hold_tag[32] = "";
+  if (FLAGS_end_hold > 0.0) std::snprintf(hold_tag, sizeof(hold_tag), "_hold%g", FLAGS_end_hold);
   const std::string path = FLAGS_yardstick_dir + "/" + ref.name + "_" + (model == OfflineModel::kAm ? "am" : "sm") +
-                           "_m" + std::to_string(steps) + ".h5";
+                           "_m" + std::to_string(steps) + hold_tag + ".h5";
   Trajectory plan;
   struct stat st;
   if (stat(path.c_str(), &st) == 0) {
@@ -172,7 +191,7 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     o.stage_steps = steps;
     CmsParameters offline_params = p;
     offline_params.stage_steps = steps;
-    const OfflineSolution s = SolveOffline(offline_params, ref.recording, o);
+    const OfflineSolution s = SolveOffline(offline_params, held, o);
     if (!Converged(s.summary.status)) {
       std::fprintf(stderr, "cms_gap_study: the optimum of %s (%s, m = %d) did not converge: %s\n",
                    ref.name.c_str(), model == OfflineModel::kAm ? "AM" : "SM", steps,
@@ -183,6 +202,8 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     WriteTrajectory(plan, path);
     std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
   }
+  Eigen::MatrixXd y_reference_at_ts(held.size(), kNy);
+  y_reference_at_ts << held.specific_force, held.angular_velocity;
   const Trajectory at_ts = SamplePlanAtSampleTime(p, plan, y_reference_at_ts);
   return MeanOutputCost(p, at_ts, OutputSource::kModel, -std::numeric_limits<double>::infinity(), t_end);
 }
@@ -197,6 +218,7 @@ int Run() {
     return cli::kExitOk;
   }
   if (FLAGS_references.empty()) throw InputError("missing --references");
+  if (!(FLAGS_end_hold >= 0.0 && std::isfinite(FLAGS_end_hold))) throw InputError("--end_hold must be >= 0");
   if (FLAGS_out.empty()) throw InputError("missing --out=FILE.csv");
   std::vector<Variant> variants;
   if (!FLAGS_custom.empty()) {
@@ -274,8 +296,8 @@ int Run() {
         const double t_end = felt.time(felt.time.size() - 1);
         if (!have_best) {
           bool converged = true;
-          best = OptimumTracking(base, ref, yardstick_model, 1, run.y_reference, t_end, &converged);
-          best48 = OptimumTracking(base, ref, yardstick_model, 4, run.y_reference, t_end, &converged);
+          best = OptimumTracking(base, ref, yardstick_model, 1, t_end, &converged);
+          best48 = OptimumTracking(base, ref, yardstick_model, 4, t_end, &converged);
           all_good = all_good && converged;
           have_best = true;
         }

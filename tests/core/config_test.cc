@@ -49,7 +49,7 @@ TEST(Config, OverridesApply) {
   EXPECT_EQ(p.w_y[3], 5.0);
   EXPECT_EQ(p.limits.q_max[0], 9.0);
   EXPECT_EQ(p.vibration[1].delay, 0.06);
-  EXPECT_EQ(p.horizon, 60);  // untouched keys keep the defaults
+  EXPECT_EQ(p.horizon, DefaultParameters().horizon);  // untouched keys keep the defaults
 }
 
 TEST(Config, WrongLengthNamesKeyAndLine) {
@@ -90,10 +90,10 @@ TEST(Config, LoadFromFile) {
   const std::string path = ::testing::TempDir() + std::to_string(::getpid()) + "_cms_config_test.cfg";
   {
     std::ofstream out(path);
-    out << "horizon = 30\n";
+    out << "horizon = 50\n";
   }
-  EXPECT_EQ(LoadParameters(path).horizon, 30);
-  EXPECT_EQ(LoadParameters("").horizon, 60);
+  EXPECT_EQ(LoadParameters(path).horizon, 50);
+  EXPECT_EQ(LoadParameters("").horizon, DefaultParameters().horizon);
   std::remove(path.c_str());
 }
 

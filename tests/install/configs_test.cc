@@ -71,6 +71,8 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("stage_steps", p.stage_steps, q.stage_steps, &d);
   Compare("horizon", p.horizon, q.horizon, &d);
   Compare("fine_stages", p.fine_stages, q.fine_stages, &d);
+  Compare("coarse_stages", p.coarse_stages, q.coarse_stages, &d);
+  Compare("coarse_stage_steps", p.coarse_stage_steps, q.coarse_stage_steps, &d);
   for (int i = 0; i < kNumDhAxes; ++i) {
     const std::string row = "dh[" + std::to_string(i) + "].";
     Compare(row + "a", p.dh[i].a, q.dh[i].a, &d);

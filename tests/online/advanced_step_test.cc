@@ -64,6 +64,7 @@ template <typename Model>
 void CheckTangentialPredictor() {
   CmsParameters p = DefaultParameters();
   p.horizon = 30;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   using State = typename Model::State;
   State x0 = State::Zero();
   x0.template head<kNx>() = p.x_neutral();
@@ -125,6 +126,7 @@ TEST(TangentialPredictor, MatchesResolvedQpsToFirstOrderAm) {
 TEST(TangentialPredictor, RefusesWithoutAFactorisation) {
   CmsParameters p = DefaultParameters();
   p.horizon = 10;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   qp::RiccatiIpmSolver<kNx, kNu> solver(p.horizon);
   qp::OcpQp<kNx, kNu> qp(p.horizon);
   VecU du0 = VecU::Constant(3.0);
@@ -137,6 +139,7 @@ TEST(TangentialPredictor, RefusesWithoutAFactorisation) {
 TEST(AdvancedStep, EqualsThePapersRtiWhenThePredictionIsExact) {
   CmsParameters p = DefaultParameters();
   p.horizon = 30;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   const std::vector<VecY> ref = StepReference(p);
   SmRtiController rti(p, TightOptions(FeedbackPhase::kQp));
   SmRtiController advanced(p, TightOptions(FeedbackPhase::kPredictor));
@@ -158,6 +161,7 @@ TEST(AdvancedStep, EqualsThePapersRtiWhenThePredictionIsExact) {
 TEST(AdvancedStep, CorrectsTheCommandForTheEstimate) {
   CmsParameters p = DefaultParameters();
   p.horizon = 30;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   const std::vector<VecY> ref = StepReference(p);
   VecX predicted = p.x_neutral();
   VecX estimate = predicted;
@@ -182,6 +186,7 @@ TEST(AdvancedStep, CorrectsTheCommandForTheEstimate) {
 TEST(AdvancedStep, SolvesInTheFeedbackWhenThePredictionIsStale) {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   const std::vector<VecY> ref = StepReference(p);
   SmRtiController advanced(p, TightOptions(FeedbackPhase::kPredictor));
   advanced.Prepare(p.x_neutral(), ref);
@@ -195,6 +200,7 @@ template <typename Model>
 void CheckNoAllocation() {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   const std::vector<VecY> ref = StepReference(p);
   std::vector<VecY> moved = ref;
   moved[3][0] += 0.1;  // a changed reference takes the sweep
@@ -257,6 +263,7 @@ namespace {
 TEST(AdvancedStep, FurtherIterationsStartOnlyWithinTheBudget) {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   const std::vector<VecY> ref = StepReference(p);
   for (const double budget : {0.006, 1.0}) {
     RtiOptions o;

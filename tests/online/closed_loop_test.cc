@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "io/errors.h"
@@ -15,6 +16,7 @@
 #include "io/synthetic.h"
 #include "offline/offline_solver.h"
 #include "offline/offline_trajectory.h"
+#include "online/presets.h"
 #include "online/stage_cost.h"
 #include "tests/common/recording_util.h"
 #include "tests/common/run_command.h"
@@ -42,12 +44,16 @@ PlantOptions Noiseless(PlantKind kind) {
   return o;
 }
 
-TEST(ClosedLoop, IdealPlantIsWithinTwentyPercentOfTheOfflineOptimum) {
-  const CmsParameters p = DefaultParameters();
+TEST(ClosedLoop, PaperSetupOnTheIdealPlantIsWithinTwentyPercentOfTheOfflineOptimumOnItsGrid) {
+  // The paper's controller (--preset=paper: 60 uniform stages of 48 ms) against the optimum on the same
+  // 48 ms grid.
+  CmsParameters p = DefaultParameters();
+  ClosedLoopOptions options;
+  ApplyPreset("paper", &p, &options.cycle);
+  options.rti = options.cycle.rti;
   const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 15.0);
   const OfflineSolution offline = SolveOffline(p, reference, OfflineOptions());
   ASSERT_TRUE(Converged(offline.summary.status)) << offline.summary.BriefReport();
-  ClosedLoopOptions options;
   options.plant = Noiseless(PlantKind::kIdeal);  // plant = controller model
   ClosedLoopSummary summary;
   const Trajectory run = RunClosedLoop(p, reference, options, &summary);
@@ -62,6 +68,54 @@ TEST(ClosedLoop, IdealPlantIsWithinTwentyPercentOfTheOfflineOptimum) {
   EXPECT_LE(online_cost, 1.2 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
   // The optimum is a lower bound, up to its terminal cost and the 1/K weighting of its stages.
   EXPECT_GE(online_cost, 0.95 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
+}
+
+// The default's gap to the best achievable motion (docs/gap.md), as cms_gap_study measures it: the
+// tracking part of eq. (12) of the run's IMU (noise-free; the position sensors keep their noise) over
+// that of the optimum on the 12 ms grid, solved on the reference with its last sample held for 10 s
+// and compared over the reference's own samples. The reference: the battery's f_x doublet (4 m/s^2,
+// 1 s; 9 s in all), where the gap study measured 1.02 for the default and 1.56 for the paper's setup.
+TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
+  constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
+  const CmsParameters p = DefaultParameters();
+  Recording reference;
+  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
+    if (entry.file_name == "f_x_doublet_A4_D1.h5") reference = MakeSyntheticSignal(entry.options);
+  }
+  ASSERT_GT(reference.size(), 0) << "no f_x_doublet_A4_D1 in the battery";
+  OfflineOptions offline_options;
+  offline_options.stage_steps = 1;
+  CmsParameters offline_params = p;
+  offline_params.stage_steps = 1;
+  const OfflineSolution best = SolveOffline(offline_params, HoldLastSample(reference, 10.0), offline_options);
+  ASSERT_TRUE(Converged(best.summary.status)) << best.summary.BriefReport();
+  const auto gap = [&](const std::string& preset) {
+    CmsParameters pp = p;
+    ClosedLoopOptions options;
+    ApplyPreset(preset, &pp, &options.cycle);
+    options.rti = options.cycle.rti;
+    options.plant.kind = PlantKind::kIdeal;
+    options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
+    ClosedLoopSummary summary;
+    const Trajectory run = RunClosedLoop(pp, reference, options, &summary);
+    EXPECT_LE(summary.max_limit_violation, kLimitTolerance) << preset;
+    EXPECT_EQ(summary.rti.fallbacks, 0) << preset;
+    const Recording held = HoldLastSample(reference, 10.0);
+    Eigen::MatrixXd y_held(held.size(), kNy);
+    y_held << held.specific_force, held.angular_velocity;
+    const Trajectory best_at_ts = SamplePlanAtSampleTime(p, ToTrajectory(best), y_held);
+    const double t_end = reference.time(reference.size() - 1);
+    const double online = MeanOutputCost(pp, run, OutputSource::kMeasured);
+    const double optimum =
+        MeanOutputCost(p, best_at_ts, OutputSource::kModel, -std::numeric_limits<double>::infinity(), t_end);
+    RecordProperty(preset + "_gap", std::to_string(online / optimum));
+    return online / optimum;
+  };
+  const double default_gap = gap("default"), paper_gap = gap("paper");
+  EXPECT_LE(default_gap, kGapBound);
+  // The paper's setup is far from it on this signal: the bound tells the setups apart.
+  EXPECT_GT(paper_gap, 1.3);
+  std::printf("gap: default %.4f, paper %.4f\n", default_gap, paper_gap);
 }
 
 TEST(ClosedLoop, WarmStartTracksTheOfflinePlan) {

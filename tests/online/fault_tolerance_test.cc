@@ -182,6 +182,7 @@ template <typename Model>
 void ExpectCycleNeverAllocates() {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   ControlCycleOptions options;
   ControlCycle<Model> cycle(p, options, p.x_neutral());
   PlantOptions plant_options;
@@ -236,6 +237,8 @@ TEST(ControlCycle, NonFiniteReferenceIsAFaultAndNeverReachesTheSolver) {
 }
 
 TEST(ControlCycle, StartupFromAPoseNearTheLimitsReachesNeutralThenCues) {
+  // The default grid (12 ms stages near the present) from a start at the cabin rail's end (axis 7 at
+  // q_min): the QP stays feasible (docs/online.md, "The stage grid").
   const CmsParameters p = DefaultParameters();
   ControlCycleOptions options;
   options.initial_state = SupervisorState::kStartup;
@@ -320,6 +323,7 @@ TEST(ControlCycle, FailedQpDumpReplaysToTheSameStatus) {
 TEST(FaultTolerance, SoakOfAMillionCyclesWithRandomFaultsNeverLeavesTheLimits) {
   CmsParameters p = DefaultParameters();
   p.horizon = 4;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   p.tightening_steps = 2;
   constexpr long kCycles = 1000000;
   std::mt19937 rng(20261215);

@@ -20,6 +20,7 @@ constexpr double kRoundoffTolerance = 1e-10;
 CmsParameters ShortHorizon() {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   return p;
 }
 
