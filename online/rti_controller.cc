@@ -114,6 +114,11 @@ RtiController<Model>::RtiController(const CmsParameters& params, const RtiOption
   q_base_.assign(N_ + 1, Eigen::Matrix<double, NX, 1>::Zero());
   r_base_.assign(N_, VecU::Zero());
   predicted_reference_.assign(N_ + 1, VecY::Zero());
+  // The nodes closer than one stage T: 1 .. (those with stage_offset(k) < m), index 0 unused.
+  int near = 1;
+  while (near <= N_ && params_.stage_offset(near) < m_) ++near;
+  near_lower_.assign(near, VecX::Zero());
+  near_upper_.assign(near, VecX::Zero());
   dq_.assign(N_ + 1, Eigen::Matrix<double, NX, 1>::Zero());
   dr_.assign(N_, VecU::Zero());
   State x0 = State::Zero();
@@ -308,17 +313,14 @@ void RtiController<Model>::Prepare() {
     qp_.b[k] = lin_.x_next - x_bar_[k + 1];
     qp_.u_lower[k] = -lim.u_max - u;
     qp_.u_upper[k] = lim.u_max - u;
-    if (k > 0 && params_.stage_offset(k) >= m_) {
+    if (k > 0) {
       const double t = tightening(k);
       qp_.x_lower[k].template head<kNx>() = x_min + t * (x_max - x_min) - x.template head<kNx>();
       qp_.x_upper[k].template head<kNx>() = x_max - t * (x_max - x_min) - x.template head<kNx>();
-    } else if (k > 0) {
-      // A fine stage's node less than one stage T ahead: unbounded, as between the nodes of the
-      // uniform grid (docs/online.md, "The stage grid"). From an estimate at a limit and moving out of
-      // it, a bound 12 ms ahead is out of reach with |u| <= u_max (the QP would be infeasible); the
-      // safety filter keeps every command within the limits.
-      qp_.x_lower[k].template head<kNx>().setConstant(-std::numeric_limits<double>::infinity());
-      qp_.x_upper[k].template head<kNx>().setConstant(std::numeric_limits<double>::infinity());
+      if (k < static_cast<int>(near_lower_.size())) {
+        near_lower_[k] = qp_.x_lower[k].template head<kNx>();
+        near_upper_[k] = qp_.x_upper[k].template head<kNx>();
+      }
     }
   }
   // Terminal stage: l_N = ||x_N - x_hat_N||^2_{W_xN} (eq. 13), |v_N| <= v_max,N.
@@ -348,6 +350,7 @@ bool RtiController<Model>::SolveQp(const State& x0, const std::vector<VecY>& ref
     qp_.r[k].noalias() = r_base_[k] + gain_u_[k] * reference[k];
   }
   qp_.FixInitialState(x0 - x_bar_[0]);  // initial value embedding
+  RelaxNearBoundsForReach(x0);
   if (options_.qp.warm_start != qp::WarmStart::kCold) {
     // The previous solution is already in the working trajectory: the increments start at zero, and
     // (kPrimalDual) the multipliers are the previous step's, unless the plan was replaced since (a
@@ -382,6 +385,35 @@ bool RtiController<Model>::SolveQp(const State& x0, const std::vector<VecY>& ref
   last_.qp_objective = qs.objective;
   duals_valid_ = accept && finite;
   return accept && finite;
+}
+
+template <typename Model>
+void RtiController<Model>::RelaxNearBoundsForReach(const State& x0) {
+  // The state bounds of the nodes closer than one stage T = m t_s (the fine stages' nodes, docs/online.md
+  // "The stage grid"): from x0 at a limit and moving out of it, a bound 12 ms ahead can be out of reach
+  // with |u| <= u_max, and the QP infeasible (at the cabin rail's end 0.6 mm/s outward suffice). Such a
+  // bound is moved to what half the acceleration limit reaches from x0 (the QP keeps an interior); a
+  // bound within reach is kept. The node at T and later ones keep theirs, as on the uniform grid.
+  const AxisLimits& lim = params_.limits;
+  const double ts = params_.sample_time;
+  for (int k = 1; k < static_cast<int>(near_lower_.size()); ++k) {
+    auto lower = qp_.x_lower[k].template head<kNx>();
+    auto upper = qp_.x_upper[k].template head<kNx>();
+    lower = near_lower_[k];
+    upper = near_upper_[k];
+    const double tau = params_.stage_offset(k) * ts;
+    const VecX& xb = x_bar_[k].template head<kNx>();
+    for (int a = 0; a < kNumAxes; ++a) {
+      const double q0 = x0[a], v0 = x0[kNumAxes + a], half = 0.5 * lim.u_max[a];
+      const double q_high = q0 + v0 * tau + 0.5 * half * tau * tau;  // the most it surely reaches
+      const double q_low = q0 + v0 * tau - 0.5 * half * tau * tau;
+      lower[a] = std::min(lower[a], q_high - xb[a]);
+      upper[a] = std::max(upper[a], q_low - xb[a]);
+      const int v = kNumAxes + a;
+      lower[v] = std::min(lower[v], v0 + half * tau - xb[v]);
+      upper[v] = std::max(upper[v], v0 - half * tau - xb[v]);
+    }
+  }
 }
 
 template <typename Model>

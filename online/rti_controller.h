@@ -220,6 +220,8 @@ class RtiController {
   // Applies the accepted solution (plus du0 on u_0) or falls back, then forms the command from x0.
   RtiCommand Apply(bool accepted, const State& x0_estimate, const VecU& du0);
   void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
+  // The bounds of the nodes closer than one stage, relaxed where x0 cannot reach them (SolveQp).
+  void RelaxNearBoundsForReach(const State& x0);
 
   CmsParameters params_;
   RtiOptions options_;
@@ -254,6 +256,7 @@ class RtiController {
   bool predictor_usable_ = true;     // the solver's last factorisation belongs to it
   State x0_predicted_ = State::Zero();
   std::vector<VecY> predicted_reference_;
+  std::vector<VecX> near_lower_, near_upper_;  // Prepare()'s bounds of the nodes closer than one stage
   std::vector<Eigen::Matrix<double, NX, 1>> dq_;  // gradient changes for a changed reference
   std::vector<VecU> dr_;
   InjectedFault fault_ = InjectedFault::kNone;
