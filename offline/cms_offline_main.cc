@@ -4,7 +4,10 @@
 //
 //   cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] [--config=FILE]
 //               [--warm_start=SOL.h5] [--hessian=hybrid|gauss-newton|exact|lbfgs] [--tol=1e-6]
-//               [--max_iter=1000] [--max_wall_time=0] [--progress=false]
+//               [--max_iter=1000] [--max_wall_time=0] [--end_hold=0] [--progress=false]
+// --end_hold=S solves the reference followed by S seconds of its last sample held: what a controller
+// that holds the last sample assumes follows, so that the optimum does not profit from knowing that the
+// signal ends (docs/gap.md, "The recording's end").
 //
 // Progress (iteration, objective, infeasibility, elapsed time) goes to stderr at most once a
 // second (--progress=false, or --quiet, silences it); the summary table to stdout. Exit codes
@@ -23,6 +26,9 @@
 #include "core/config.h"
 #include "io/cli.h"
 #include "io/errors.h"
+#include "io/recording.h"
+#include "io/trajectory.h"
+#include "offline/offline_trajectory.h"
 #include "offline/offline_solver.h"
 #include "offline/solution_file.h"
 
@@ -46,6 +52,9 @@ DEFINE_bool(quiet, false, "no progress lines (the same as --progress=false)");
 DEFINE_int32(hybrid_stall_iterations, 3,
              "with --hessian=hybrid: switch to the exact Hessian once Gauss-Newton has not halved the dual "
              "infeasibility in this many iterations at mu <= 1e-9 (0: as soon as mu <= 1e-9)");
+DEFINE_double(end_hold, 0.0,
+              "seconds of the reference's last sample held after its end (the solution covers them too; "
+              "cms_compare compares over the run's samples; docs/gap.md, \"The recording's end\")");
 DEFINE_string(ipopt, "", "extra Ipopt options, 'name=value[,name=value...]' (for experiments)");
 
 namespace {
@@ -114,6 +123,8 @@ int main(int argc, char** argv) {
   cms::Recording recording;
   try {
     recording = cms::ReadRecording(FLAGS_reference);
+    if (!(FLAGS_end_hold >= 0.0 && FLAGS_end_hold <= 3600.0)) BadInput("--end_hold must be in [0, 3600] s");
+    if (FLAGS_end_hold > 0.0) recording = cms::HoldLastSample(recording, FLAGS_end_hold);
     cms::StageReference(params, recording, options.stage_steps);
   } catch (const cms::InputError& e) {
     const std::string message = e.what();
@@ -149,9 +160,14 @@ int main(int argc, char** argv) {
   }
 
   try {
-    cms::WriteOfflineSolution(
-        solution, FLAGS_out,
-        {{"hessian", cms::ToString(options.hessian)}, {"reference", FLAGS_reference}});
+    cms::Trajectory out = cms::ToTrajectory(solution);
+    out.string_attributes["hessian"] = cms::ToString(options.hessian);
+    out.string_attributes["reference"] = FLAGS_reference;
+    // The seconds of held reference after the recording's end (0: none).
+    out.numeric_attributes["end_hold"] = recording.numeric_attributes.count("end_hold")
+                                             ? recording.numeric_attributes.at("end_hold")
+                                             : 0.0;
+    cms::WriteTrajectory(out, FLAGS_out);
   } catch (const cms::InputError& e) {
     BadInput(std::string("--out: ") + e.what());
   }

@@ -96,6 +96,12 @@ double StatedSampleTime(const Trajectory& t, double spacing) {
 // recording length (a recording of n samples at t_s gives a run of n rows and an offline solution whose
 // last stage is the last stage time at or before the run's last row: offline_end <= run_end <
 // offline_end + one offline row), and the same /y_reference values at every common sample time.
+// The seconds of held reference after the recording's end in an offline solution (cms_offline --end_hold).
+double EndHold(const Trajectory& offline) {
+  const auto it = offline.numeric_attributes.find("end_hold");
+  return it != offline.numeric_attributes.end() && it->second > 0.0 ? it->second : 0.0;
+}
+
 void CheckSameReference(const Trajectory& run, const std::string& run_path, double dt_run,
                         const Trajectory& offline, const std::string& offline_path, double dt_offline) {
   const double ts_run = StatedSampleTime(run, dt_run);
@@ -113,7 +119,9 @@ void CheckSameReference(const Trajectory& run, const std::string& run_path, doub
   const double run_begin = run.time(0), run_end = run.time(run.time.size() - 1);
   const double offline_begin = offline.time(0), offline_end = offline.time(offline.time.size() - 1);
   const double time_tolerance = kTimeMatchTolerance * std::max(1.0, std::abs(run_end));
-  if (std::abs(run_begin - offline_begin) > time_tolerance || run_end < offline_end - time_tolerance ||
+  // cms_offline --end_hold: the solution goes on past the recording's end by that many seconds.
+  const double hold = EndHold(offline);
+  if (std::abs(run_begin - offline_begin) > time_tolerance || run_end < offline_end - hold - time_tolerance ||
       run_end >= offline_end + dt_offline - time_tolerance) {
     throw InputError("different recording lengths: " + run_path + " covers [" + Format(run_begin) + ", " +
                      Format(run_end) + "] s, " + offline_path + " covers [" + Format(offline_begin) + ", " +
@@ -249,6 +257,10 @@ int Run() {
               << " samples long: it is the optimum on that grid, not the best achievable motion at t_s "
                  "(that is `cms_offline --stage_steps=1`)\n";
   }
+  if (EndHold(offline) > 0.0) {
+    std::cout << "- the offline solution's reference holds its last sample for " << Format(EndHold(offline))
+              << " s after the recording's end (`cms_offline --end_hold`): compared over the run's samples only\n";
+  }
   if (run.model != offline.model) {
     std::cout << "- **the models differ**: the run's controller used " << run.model
               << ", the offline solution " << offline.model
@@ -278,11 +290,19 @@ int Run() {
   // inside a stage): compare also the plan sampled at the run's t_s against the run's reference.
   const double dt_plan = offline.stage_time;
   const int m = static_cast<int>(std::lround(dt_plan / dt_run));
+  // Past the run's end a held offline reference is the run's last row held.
+  const Eigen::Index plan_rows = (offline.time.size() - 1) * m + 1;
+  Eigen::MatrixXd y_reference = run.y_reference;
+  if (EndHold(offline) > 0.0 && y_reference.rows() > 0 && y_reference.rows() < plan_rows) {
+    const Eigen::Index n = y_reference.rows();
+    y_reference.conservativeResize(plan_rows, Eigen::NoChange);
+    for (Eigen::Index i = n; i < plan_rows; ++i) y_reference.row(i) = run.y_reference.row(n - 1);
+  }
   if (m >= 1 && std::abs(m * dt_run - dt_plan) < 1e-9 && std::abs(run_begin - offline_begin) < 1e-9 &&
-      run.y_reference.rows() >= (offline.time.size() - 1) * m + 1) {
+      y_reference.rows() >= plan_rows) {
     CmsParameters at_run = params;
     at_run.sample_time = dt_run;
-    const Trajectory plan = SamplePlanAtSampleTime(at_run, offline, run.y_reference);
+    const Trajectory plan = SamplePlanAtSampleTime(at_run, offline, y_reference);
     const double cost_plan =
         MeanStageCost(params, plan, x_reference, OutputSource::kModel, t_begin, t_end);
     std::cout << "| mean stage cost, offline plan sampled at the run's " << Format(dt_run) << " s | "

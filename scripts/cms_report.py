@@ -210,8 +210,11 @@ def same_reference(a, b, tolerance=1e-9):
     ta, tb = a["time"], b["time"]
     if abs(ta[0] - tb[0]) > 1e-6:
         return False
+    # An offline solution of `cms_offline --end_hold=S` goes on S seconds past the recording's end.
+    end_a = ta[-1] - float(a["attrs"].get("end_hold", 0.0))
+    end_b = tb[-1] - float(b["attrs"].get("end_hold", 0.0))
     span = min(ta[-1], tb[-1])
-    if abs(ta[-1] - tb[-1]) > max(sample_spacing(a), sample_spacing(b)) * (1 + 1e-9):
+    if abs(end_a - end_b) > max(sample_spacing(a), sample_spacing(b)) * (1 + 1e-9):
         return False
     common = tb[tb <= span + 1e-9]
     idx = np.searchsorted(ta, common - 1e-7)

@@ -24,7 +24,7 @@ echo "== reference: the bundled recording, imported to the head frame at 12 ms"
 for model in sm am; do
   echo "== offline optimum (${model^^}, whole recording, 12 ms stages: the best achievable motion)"
   "$bin/cms_offline" --reference="$out/city.h5" --out="$out/city_offline_$model.h5" --model=$model \
-    --stage_steps=1 --quiet
+    --stage_steps=1 --end_hold=10 --quiet
 done
 
 for model in sm am; do

@@ -75,6 +75,24 @@ TEST_F(CmsOfflineCliTest, SolvesWritesTheTrajectoryAndPrintsTheTable) {
   std::remove((out_ + "2").c_str());
 }
 
+TEST_F(CmsOfflineCliTest, EndHoldSolvesTheReferenceWithItsLastSampleHeld) {
+  const CliRun plain = RunOffline("--reference=" + reference_ + " --out=" + out_ + " --quiet");
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const Trajectory without = ReadTrajectory(out_);
+  EXPECT_EQ(without.numeric_attributes.at("end_hold"), 0.0);
+  const CliRun held = RunOffline("--reference=" + reference_ + " --out=" + out_ + " --end_hold=0.96 --quiet");
+  ASSERT_EQ(held.exit_code, 0) << held.output;
+  const Trajectory with = ReadTrajectory(out_);
+  // 0.96 s = 80 samples = 20 stages of 48 ms more, whose reference is the last sample's.
+  ASSERT_EQ(with.time.size(), without.time.size() + 20);
+  EXPECT_DOUBLE_EQ(with.numeric_attributes.at("end_hold"), 0.96);
+  const Eigen::Index last = without.time.size() - 1;
+  for (Eigen::Index k = last; k < with.time.size(); ++k) {
+    EXPECT_LE((with.y_reference.row(k) - without.y_reference.row(last)).cwiseAbs().maxCoeff(), 1e-12) << k;
+  }
+  EXPECT_EQ(RunOffline("--reference=" + reference_ + " --out=" + out_ + " --end_hold=-1").exit_code, 2);
+}
+
 TEST_F(CmsOfflineCliTest, NotConvergedWritesTheFileAndExitsOne) {
   const CliRun run =
       RunOffline("--reference=" + reference_ + " --out=" + out_ + " --max_iter=2 --quiet");

@@ -281,6 +281,26 @@ TEST_F(CmsCompareCli, RunRowsPastTheLastStageAreTheSameRecording) {
   ExpectBadInput("--run=" + run_path_ + " --offline=" + offline_path_, {"different recording lengths"});
 }
 
+TEST_F(CmsCompareCli, AnOfflineSolutionWithAnEndHoldIsComparedOverTheRunsSamples) {
+  // cms_offline --end_hold=0.24: five more stages past the recording's end, attribute end_hold.
+  const RunResult plain = RunCompare("--run=" + run_path_ + " --offline=" + offline_path_);
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  Trajectory held = MakeTrajectory(kOfflineRows + 5, kStage, offline_error_);
+  WriteTrajectory(held, offline_path_);
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + offline_path_, {"different recording lengths"});
+  held.numeric_attributes["end_hold"] = 5 * kStage;
+  WriteTrajectory(held, offline_path_);
+  const RunResult r = RunCompare("--run=" + run_path_ + " --offline=" + offline_path_);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("holds its last sample for 0.24 s"), std::string::npos) << r.output;
+  // The same rows in the window, so the same figures as without the hold.
+  EXPECT_EQ(Row(r.output, "mean stage cost"), Row(plain.output, "mean stage cost")) << r.output;
+  EXPECT_EQ(Row(r.output, "f_x"), Row(plain.output, "f_x")) << r.output;
+  // A hold does not make a shorter run the same recording.
+  WriteTrajectory(MakeTrajectory(kRunRows - 8, kTs, run_error_), run_path_);
+  ExpectBadInput("--run=" + run_path_ + " --offline=" + offline_path_, {"different recording lengths"});
+}
+
 TEST_F(CmsCompareCli, RefusesDifferentReferences) {
   // One value of one channel at one common sample time (t = 0.24 s, stage 5, run row 20) differs.
   Trajectory other = offline_;
