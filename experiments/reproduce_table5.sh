@@ -8,7 +8,9 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bin=${CMS_BUILD_DIR:-build}/bin
 mkdir -p out/table5_runs
-"$bin/cms_table5" --out=docs/results.md --runs_dir=out/table5_runs "$@"
+# The default controller, with the paper's setup (--preset=paper) beside it; the table replaces the part
+# of docs/results.md between its markers.
+"$bin/cms_table5" --out=docs/results.md --beside=paper --runs_dir=out/table5_runs "$@"
 # Debian's interpreter, which has python3-h5py and python3-matplotlib (a pyenv python3 may not).
 /usr/bin/python3 scripts/cms_report.py --out=out/table5_report --title="Table V in simulation" out/table5_runs
 echo "figures: out/table5_report/index.html"

@@ -24,8 +24,12 @@
 #include "offline/identify/channel_model.h"
 #include "offline/identify/vibration_identification.h"
 #include "online/closed_loop.h"
+#include "online/presets.h"
 
 DEFINE_string(doc, "docs/identification.md", "Markdown file whose marked section receives the tables");
+DEFINE_string(preset, "paper",
+              "controller setup (docs/online.md, \"Presets\"): paper, the setup docs/identification.md was "
+              "measured with (the paper's grid, beta and alpha), or default");
 DEFINE_bool(quick, false, "three plants, one f_y signal, no recipe seeds (a smoke test)");
 
 namespace {
@@ -139,12 +143,15 @@ int main(int argc, char** argv) {
   const auto closed_loop = [&](const cms::CmsParameters& controller, const cms::CmsParameters& plant,
                                cms::ControllerModel model, const cms::Recording& reference, uint32_t seed) {
     cms::ClosedLoopOptions options;
+    cms::CmsParameters setup = controller;  // its model; the grid, beta and alpha of the preset
+    cms::ApplyPreset(FLAGS_preset, &setup, &options.cycle);
+    options.rti = options.cycle.rti;
     options.model = model;
     options.plant.kind = cms::PlantKind::kVibration;
     options.plant.seed = seed;
     options.plant_params = &plant;
     cms::ClosedLoopSummary summary;
-    cms::Trajectory run = cms::RunClosedLoop(controller, reference, options, &summary);
+    cms::Trajectory run = cms::RunClosedLoop(setup, reference, options, &summary);
     if (summary.ended_in_fault() || summary.max_limit_violation > 1e-9) {
       std::fprintf(stderr, "note: a run ended in %s, limit violation %g\n", cms::ToString(summary.final_state),
                    summary.max_limit_violation);

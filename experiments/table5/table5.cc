@@ -3,7 +3,11 @@
 // synthetic battery (paper Sec. IV, docs/formats.md) and the bundled real recording, against the
 // `vibration` plant; and the RTI timing of the closed-loop run of the bundled recording. Writes a
 // Markdown report in which every sentence is computed from the runs (docs/results.md).
-//   build/bin/cms_table5 --out=docs/results.md [--runs_dir=DIR] [--plant_config=FILE] [--quick]
+//   build/bin/cms_table5 --out=docs/results.md [--preset=default] [--beside=paper] [--runs_dir=DIR]
+//                        [--plant_config=FILE] [--quick]
+// --beside runs a second controller setup and shows its errors beside the first's. If the --out page
+// holds the markers <!-- cms_table5 begin --> and <!-- cms_table5 end -->, only the text between them
+// is replaced (the page may carry text of its own around the report).
 // Each cell also gets the error over the active part of its signals (lead-in and tail excluded) and the
 // IMU noise floor: every run is repeated with the IMU noise off (the IMU is not fed back, so the axis
 // path is the same) and the floor is the RMS of the difference of the two measurements.
@@ -14,6 +18,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -28,6 +33,7 @@
 #include "io/imu_import.h"
 #include "io/synthetic.h"
 #include "online/closed_loop.h"
+#include "online/presets.h"
 
 DEFINE_string(out, "docs/results.md", "Markdown report to write");
 DEFINE_string(runs_dir, "",
@@ -36,6 +42,10 @@ DEFINE_string(runs_dir, "",
 DEFINE_string(plant_config, "",
               "config file (core model keys) for the simulated plant only (its vibration model and delays); "
               "default: the controller's model");
+DEFINE_string(preset, "default", "controller setup of the table: default or paper (docs/online.md, \"Presets\")");
+DEFINE_string(beside, "",
+              "a second controller setup (a preset name, e.g. paper) whose errors each table shows beside the first's "
+              "(its runs are not written to --runs_dir)");
 DEFINE_bool(quick, false,
             "a short run for tests: one signal per channel (D = 1 s, amplitude A), the first 10 s of the "
             "bundled recording");
@@ -52,6 +62,9 @@ constexpr int kExitBadInput = cms::cli::kExitBadInput;
 const char* kChannels[6] = {"f_x", "f_y", "f_z", "omega_x", "omega_y", "omega_z"};
 const char* kUnits[6] = {"m/s^2", "m/s^2", "m/s^2", "deg/s", "deg/s", "deg/s"};
 const char* kModels[2] = {"SM", "AM"};
+// The part of an --out page that the report replaces, if the page has both.
+const char* kBeginMarker = "<!-- cms_table5 begin -->";
+const char* kEndMarker = "<!-- cms_table5 end -->";
 
 // The paper's Table V (measured on the CMS): rows f_x..omega_z, car; columns SM/AM per output.
 const double kPaperForce[7][6] = {
@@ -130,14 +143,46 @@ std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
+// The controller setup in words: the stage grid, beta, alpha and where the QP is solved.
+std::string DescribeSetup(const std::string& preset, const cms::CmsParameters& p, const cms::RtiOptions& rti) {
+  std::ostringstream d;
+  d << "`--preset=" << preset << "`: N = " << p.horizon << " stages (";
+  const int medium = p.horizon - p.fine_stages - p.coarse_stages;
+  bool first = true;
+  const auto part = [&](int count, int steps) {
+    if (count <= 0) return;
+    d << (first ? "" : ", ") << count << " x " << Fmt(1e3 * steps * p.sample_time) << " ms";
+    first = false;
+  };
+  part(p.fine_stages, 1);
+  part(medium, p.stage_steps);
+  part(p.coarse_stages, p.coarse_stage_steps);
+  d << "; " << Fmt(p.horizon_time()) << " s), beta = " << Fmt(p.levenberg_marquardt) << ", alpha = "
+    << Fmt(p.tightening_alpha) << " over N_tight = " << p.tightening_steps << ", the QP in the "
+    << (rti.feedback_phase == cms::FeedbackPhase::kPredictor ? "preparation (advanced step)" : "feedback phase");
+  return d.str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "the paper's Table V in simulation.\n"
-      "  cms_table5 --out=docs/results.md [--runs_dir=DIR] [--plant_config=FILE] [--quick]");
+      "  cms_table5 --out=docs/results.md [--preset=default] [--beside=paper] [--runs_dir=DIR] [--plant_config=FILE] [--quick]");
   if (!cms::cli::ParseFlags("cms_table5", &argc, &argv)) return kExitBadInput;
-  const cms::CmsParameters params = cms::DefaultParameters();
+  // The setups: --preset, and --beside if given. Each is a preset applied to the defaults.
+  std::vector<std::string> presets = {FLAGS_preset};
+  if (!FLAGS_beside.empty()) presets.push_back(FLAGS_beside);
+  const int setups = static_cast<int>(presets.size());
+  std::vector<cms::CmsParameters> setup_params(setups, cms::DefaultParameters());
+  std::vector<cms::ControlCycleOptions> setup_cycle(setups);
+  try {
+    for (int s = 0; s < setups; ++s) cms::ApplyPreset(presets[s], &setup_params[s], &setup_cycle[s]);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cms_table5: error: %s\n", e.what());
+    return kExitBadInput;
+  }
+  const cms::CmsParameters params = setup_params[0];
   cms::CmsParameters plant_params = params;
   try {
     if (!FLAGS_plant_config.empty()) plant_params = cms::LoadParameters(FLAGS_plant_config);
@@ -153,19 +198,37 @@ int main(int argc, char** argv) {
       return kExitBadInput;
     }
   }
-  std::ofstream out(FLAGS_out);
+  // An --out file that holds the two markers keeps everything outside them (a page with text of its
+  // own around the table); otherwise the report is the whole file.
+  std::string before, after;
+  {
+    std::ifstream existing(FLAGS_out);
+    std::stringstream text;
+    text << existing.rdbuf();
+    const std::string old = text.str();
+    const size_t begin = old.find(kBeginMarker), end = old.find(kEndMarker);
+    if (begin != std::string::npos && end != std::string::npos && begin < end) {
+      before = old.substr(0, begin + std::strlen(kBeginMarker)) + "\n";
+      after = old.substr(end);
+    }
+  }
+  std::ofstream out(FLAGS_out, std::ios::app);
   if (!out) {
     std::fprintf(stderr, "cms_table5: error: cannot write %s\n", FLAGS_out.c_str());
     return kExitBadInput;
   }
+  out.close();
 
   const int shift = static_cast<int>(std::lround(kMeasurementShift / params.sample_time));
-  // rows: 0..5 the signal channels, 6 the real recording; columns: SM, AM.
-  std::array<std::array<CellErrors, 2>, 7> cells;
-  std::array<cms::ClosedLoopSummary, 2> real_summary;
-  std::array<long, 2> fallbacks{}, steps{}, runs{};
-  std::array<double, 2> max_violation{-1e300, -1e300};
-  std::array<std::string, 2> worst_run;
+  // Per setup: rows 0..5 the signal channels, 6 the real recording; columns SM, AM.
+  using Cells = std::array<std::array<CellErrors, 2>, 7>;
+  std::vector<Cells> setup_cells(setups);
+  std::vector<std::array<cms::ClosedLoopSummary, 2>> setup_real_summary(setups);
+  std::vector<std::array<long, 2>> fallbacks(setups, std::array<long, 2>{}), steps(fallbacks), runs(fallbacks);
+  std::vector<std::array<double, 2>> max_violation(setups, std::array<double, 2>{-1e300, -1e300});
+  std::vector<std::array<std::string, 2>> worst_run(setups);
+  Cells& cells = setup_cells[0];
+  std::array<cms::ClosedLoopSummary, 2>& real_summary = setup_real_summary[0];
   double max_path_difference = 0.0;  // between a run and its noise-free repeat
 
   cms::PlantOptions plant;
@@ -175,21 +238,24 @@ int main(int argc, char** argv) {
   plant_noise_free.imu_rate_noise = 0.0;
 
   std::vector<std::string> written;
-  const auto run = [&](const cms::Recording& reference, int model, const std::string& name,
+  const auto run = [&](int setup, const cms::Recording& reference, int model, const std::string& name,
                        cms::ClosedLoopSummary* summary, cms::Trajectory* noise_free) {
+    const cms::CmsParameters& params = setup_params[setup];
     cms::ClosedLoopOptions options;
+    options.cycle = setup_cycle[setup];
+    options.rti = options.cycle.rti;
     options.model = model == 0 ? cms::ControllerModel::kSm : cms::ControllerModel::kAm;
     options.plant = plant;
     options.plant_params = FLAGS_plant_config.empty() ? nullptr : &plant_params;
     cms::ClosedLoopSummary local;
     cms::ClosedLoopSummary* s = summary ? summary : &local;
     cms::Trajectory t = cms::RunClosedLoop(params, reference, options, s);
-    fallbacks[model] += s->rti.fallbacks;
-    steps[model] += t.time.size();
-    ++runs[model];
-    if (s->max_limit_violation > max_violation[model]) {
-      max_violation[model] = s->max_limit_violation;
-      worst_run[model] = name;
+    fallbacks[setup][model] += s->rti.fallbacks;
+    steps[setup][model] += t.time.size();
+    ++runs[setup][model];
+    if (s->max_limit_violation > max_violation[setup][model]) {
+      max_violation[setup][model] = s->max_limit_violation;
+      worst_run[setup][model] = name;
     }
     options.plant = plant_noise_free;
     *noise_free = cms::RunClosedLoop(params, reference, options, nullptr);
@@ -227,12 +293,16 @@ int main(int argc, char** argv) {
       real.angular_velocity.conservativeResize(n, 3);
     }
     const double real_span = real.time(real.size() - 1) - real.time(0);
-    for (int model = 0; model < 2; ++model) {
-      cms::Trajectory noise_free;
-      const cms::Trajectory t = run(real, model, "car", &real_summary[model], &noise_free);
-      AddRun(t, noise_free, shift, real.time(0), real.time(real.size() - 1), &cells[6][model]);
-      save(t, real, "car", model);
-      if (progress.Due()) progress.Print("real recording %s done, %.0f s", kModels[model], progress.Elapsed());
+    for (int setup = 0; setup < setups; ++setup) {
+      for (int model = 0; model < 2; ++model) {
+        cms::Trajectory noise_free;
+        const cms::Trajectory t = run(setup, real, model, "car", &setup_real_summary[setup][model], &noise_free);
+        AddRun(t, noise_free, shift, real.time(0), real.time(real.size() - 1), &setup_cells[setup][6][model]);
+        if (setup == 0) save(t, real, "car", model);
+        if (progress.Due()) {
+          progress.Print("real recording %s %s done, %.0f s", presets[setup].c_str(), kModels[model], progress.Elapsed());
+        }
+      }
     }
     std::vector<cms::BatteryEntry> battery;
     std::map<int, int> per_channel;
@@ -253,11 +323,13 @@ int main(int argc, char** argv) {
       lead_in = entry.options.lead_in;
       tail = entry.options.tail;
       const std::string name = entry.file_name.substr(0, entry.file_name.rfind('.'));
-      for (int model = 0; model < 2; ++model) {
-        cms::Trajectory noise_free;
-        const cms::Trajectory t = run(reference, model, name, nullptr, &noise_free);
-        AddRun(t, noise_free, shift, onset, onset + entry.options.duration, &cells[channel][model]);
-        save(t, reference, name, model);
+      for (int setup = 0; setup < setups; ++setup) {
+        for (int model = 0; model < 2; ++model) {
+          cms::Trajectory noise_free;
+          const cms::Trajectory t = run(setup, reference, model, name, nullptr, &noise_free);
+          AddRun(t, noise_free, shift, onset, onset + entry.options.duration, &setup_cells[setup][channel][model]);
+          if (setup == 0) save(t, reference, name, model);
+        }
       }
       if (progress.Due(b + 1 == battery.size())) {
         progress.Print("signal %zu/%zu (%s) done, %.0f s", b + 1, battery.size(), name.c_str(),
@@ -271,6 +343,8 @@ int main(int argc, char** argv) {
     command << "cms_table5 --out=" << FLAGS_out;
     if (!FLAGS_runs_dir.empty()) command << " --runs_dir=" << FLAGS_runs_dir;
     if (!FLAGS_plant_config.empty()) command << " --plant_config=" << FLAGS_plant_config;
+    if (FLAGS_preset != "default") command << " --preset=" << FLAGS_preset;
+    if (!FLAGS_beside.empty()) command << " --beside=" << FLAGS_beside;
     if (FLAGS_quick) command << " --quick";
     std::ostringstream md;
     md << "# Results: the paper's Table V in simulation\n\n"
@@ -278,9 +352,12 @@ int main(int argc, char** argv) {
        << "`bash experiments/reproduce_table5.sh` runs before it draws the figures; every number and every "
           "sentence below is computed by that run.\n\n"
        << "## Setup\n\n"
-       << "- Closed loop (`online/closed_loop.h`) of the RTI controller (docs/online.md) with t_s = "
-       << Fmt(1e3 * params.sample_time) << " ms, T = " << Fmt(1e3 * params.stage_time()) << " ms, N = "
-       << params.horizon << ", against the `vibration` plant (docs/estimation_and_plant.md): Table IV's "
+       << "- Closed loop (`online/closed_loop.h`) of the RTI controller (docs/online.md), t_s = "
+       << Fmt(1e3 * params.sample_time) << " ms, " << DescribeSetup(presets[0], params, setup_cycle[0].rti);
+    if (setups > 1) {
+      md << "; beside it (columns \"" << presets[1] << "\") " << DescribeSetup(presets[1], setup_params[1], setup_cycle[1].rti);
+    }
+    md << "; against the `vibration` plant (docs/estimation_and_plant.md): Table IV's "
        << "transfer functions with pure delays of";
     for (int c = 0; c < 6; ++c) md << (c ? ", " : " ") << probe.delay_samples()[c];
     md << " samples (f_x .. omega_z), " << (FLAGS_plant_config.empty()
@@ -304,33 +381,48 @@ int main(int argc, char** argv) {
     md << "## Table V, RMS tracking error per output channel\n\n";
     for (int o = 0; o < 6; ++o) {
       const double scale = o < 3 ? 1.0 : kRadToDeg;
+      const std::string b = setups > 1 ? " " + presets[1] : "";
       md << "### " << kChannels[o] << " [" << kUnits[o] << "]\n\n"
-         << "| signal | SM | AM | noise floor | SM active | AM active | noise floor active | paper SM | paper AM |\n"
-         << "|---|---|---|---|---|---|---|---|---|\n";
+         << "| signal | SM | AM |" << (setups > 1 ? " SM" + b + " | AM" + b + " |" : "") << " noise floor | SM active | AM active |"
+         << (setups > 1 ? " SM" + b + " active | AM" + b + " active |" : "") << " noise floor active | paper SM | paper AM |\n"
+         << "|---|---|---|" << (setups > 1 ? "---|---|" : "") << "---|---|---|" << (setups > 1 ? "---|---|" : "")
+         << "---|---|---|\n";
       for (int row = 0; row < 7; ++row) {
-        md << "| " << (row < 6 ? kChannels[row] : "car") << " | " << Fmt(scale * cells[row][0].whole.Rms(o))
-           << " | " << Fmt(scale * cells[row][1].whole.Rms(o)) << " | " << Fmt(scale * cells[row][0].noise.Rms(o))
-           << " | " << Fmt(scale * cells[row][0].active.Rms(o)) << " | " << Fmt(scale * cells[row][1].active.Rms(o))
-           << " | " << Fmt(scale * cells[row][0].noise_active.Rms(o)) << " | " << Fmt(PaperValue(row, o, 0)) << " | " << Fmt(PaperValue(row, o, 1)) << " |\n";
+        md << "| " << (row < 6 ? kChannels[row] : "car") << " |";
+        for (int s = 0; s < setups; ++s) {
+          md << " " << Fmt(scale * setup_cells[s][row][0].whole.Rms(o)) << " | " << Fmt(scale * setup_cells[s][row][1].whole.Rms(o)) << " |";
+        }
+        md << " " << Fmt(scale * cells[row][0].noise.Rms(o)) << " |";
+        for (int s = 0; s < setups; ++s) {
+          md << " " << Fmt(scale * setup_cells[s][row][0].active.Rms(o)) << " | " << Fmt(scale * setup_cells[s][row][1].active.Rms(o)) << " |";
+        }
+        md << " " << Fmt(scale * cells[row][0].noise_active.Rms(o)) << " | " << Fmt(PaperValue(row, o, 0)) << " | "
+           << Fmt(PaperValue(row, o, 1)) << " |\n";
       }
       md << "\n";
     }
-    const double ratio = cells[1][0].whole.Rms(1) / cells[1][1].whole.Rms(1);
-    const double ratio_active = cells[1][0].active.Rms(1) / cells[1][1].active.Rms(1);
-    md << "## The vibration model's effect\n\n"
-       << "f_y error on the f_y signals, SM / AM: " << Fmt(ratio) << " over the whole signals, "
-       << Fmt(ratio_active) << " over their active parts (paper: " << Fmt(kPaperForce[1][2] / kPaperForce[1][3])
-       << ", " << Fmt(kPaperForce[1][2]) << " / " << Fmt(kPaperForce[1][3]) << " m/s^2).\n\n";
-    md << "## Safety\n\n";
-    for (int model = 0; model < 2; ++model) {
-      md << "- " << kModels[model] << ": " << runs[model] << " runs, " << steps[model] << " steps, "
-         << fallbacks[model] << " fallbacks (QP not solved); ";
-      if (max_violation[model] <= kLimitRounding) {
-        md << "every Table II limit held (largest excursion " << Fmt(max_violation[model])
-           << ", below the rounding threshold " << Fmt(kLimitRounding) << ").\n";
-      } else {
-        md << "a Table II limit was exceeded: worst excursion " << Fmt(max_violation[model]) << " in `"
-           << worst_run[model] << "`.\n";
+    md << "## The vibration model's effect\n\n";
+    for (int s = 0; s < setups; ++s) {
+      const Cells& c = setup_cells[s];
+      const double ratio = c[1][0].whole.Rms(1) / c[1][1].whole.Rms(1);
+      const double ratio_active = c[1][0].active.Rms(1) / c[1][1].active.Rms(1);
+      md << (setups > 1 ? "- " + presets[s] + ": f" : "F") << "_y error on the f_y signals, SM / AM: " << Fmt(ratio)
+         << " over the whole signals, " << Fmt(ratio_active) << " over their active parts (paper: "
+         << Fmt(kPaperForce[1][2] / kPaperForce[1][3]) << ", " << Fmt(kPaperForce[1][2]) << " / "
+         << Fmt(kPaperForce[1][3]) << " m/s^2).\n";
+    }
+    md << "\n## Safety\n\n";
+    for (int s = 0; s < setups; ++s) {
+      for (int model = 0; model < 2; ++model) {
+        md << "- " << (setups > 1 ? presets[s] + " " : "") << kModels[model] << ": " << runs[s][model] << " runs, "
+           << steps[s][model] << " steps, " << fallbacks[s][model] << " fallbacks (QP not solved); ";
+        if (max_violation[s][model] <= kLimitRounding) {
+          md << "every Table II limit held (largest excursion " << Fmt(max_violation[s][model])
+             << ", below the rounding threshold " << Fmt(kLimitRounding) << ").\n";
+        } else {
+          md << "a Table II limit was exceeded: worst excursion " << Fmt(max_violation[s][model]) << " in `"
+             << worst_run[s][model] << "`.\n";
+        }
       }
     }
     const int real_steps = static_cast<int>(real_summary[0].preparation_time_s.size());
@@ -340,14 +432,16 @@ int main(int argc, char** argv) {
           "includes preemptions by the scheduler.\n\n"
        << "| model | preparation median | p99 | max | feedback median | p99 | max | mean QP iterations |\n"
        << "|---|---|---|---|---|---|---|---|\n";
-    for (int model = 0; model < 2; ++model) {
-      const cms::TimingStats p = cms::ComputeTimingStats(real_summary[model].preparation_time_s);
-      const cms::TimingStats f = cms::ComputeTimingStats(real_summary[model].feedback_time_s);
-      const cms::RtiSummary& r = real_summary[model].rti;
-      md << "| " << kModels[model] << " | " << Fmt(1e3 * p.median) << " ms | " << Fmt(1e3 * p.p99) << " ms | "
-         << Fmt(1e3 * p.max) << " ms | " << Fmt(1e3 * f.median) << " ms | " << Fmt(1e3 * f.p99) << " ms | "
-         << Fmt(1e3 * f.max) << " ms | "
-         << Fmt(r.steps ? static_cast<double>(r.qp_iteration_total) / r.steps : 0.0) << " |\n";
+    for (int s = 0; s < setups; ++s) {
+      for (int model = 0; model < 2; ++model) {
+        const cms::TimingStats p = cms::ComputeTimingStats(setup_real_summary[s][model].preparation_time_s);
+        const cms::TimingStats f = cms::ComputeTimingStats(setup_real_summary[s][model].feedback_time_s);
+        const cms::RtiSummary& r = setup_real_summary[s][model].rti;
+        md << "| " << (setups > 1 ? presets[s] + " " : "") << kModels[model] << " | " << Fmt(1e3 * p.median)
+           << " ms | " << Fmt(1e3 * p.p99) << " ms | " << Fmt(1e3 * p.max) << " ms | " << Fmt(1e3 * f.median)
+           << " ms | " << Fmt(1e3 * f.p99) << " ms | " << Fmt(1e3 * f.max) << " ms | "
+           << Fmt(r.steps ? static_cast<double>(r.qp_iteration_total) / r.steps : 0.0) << " |\n";
+      }
     }
     md << "\nThe paper (Sec. VII) reports a preparation phase of 5 ms and a feedback phase of at most 5 ms "
           "(HPMPC) on an Intel Xeon E5-1630 at 2.67 GHz.\n";
@@ -356,7 +450,16 @@ int main(int argc, char** argv) {
          << "`/usr/bin/python3 scripts/cms_report.py --out=DIR " << FLAGS_runs_dir
          << "` draws them (docs/cli.md, cms_report).\n";
     }
-    out << md.str();
+    std::string report = md.str();
+    if (!before.empty()) {
+      // A section of a page: every heading one level down.
+      std::string demoted;
+      std::istringstream lines(report);
+      for (std::string line; std::getline(lines, line);) demoted += (line.rfind('#', 0) == 0 ? "#" : "") + line + "\n";
+      report = demoted;
+    }
+    std::ofstream out(FLAGS_out);
+    out << before << report << after;
     out.close();
     std::printf("%s", md.str().c_str());
 
@@ -393,11 +496,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "cms_table5: error: %s\n", e.what());
     return kExitBadInput;
   }
-  for (int model = 0; model < 2; ++model) {
-    if (max_violation[model] > kLimitRounding) {
-      std::fprintf(stderr, "cms_table5: %s exceeded a Table II limit by %.3g in %s (the report says so)\n",
-                   kModels[model], max_violation[model], worst_run[model].c_str());
-      return cms::cli::kExitFailed;
+  for (int s = 0; s < setups; ++s) {
+    for (int model = 0; model < 2; ++model) {
+      if (max_violation[s][model] > kLimitRounding) {
+        std::fprintf(stderr, "cms_table5: %s %s exceeded a Table II limit by %.3g in %s (the report says so)\n",
+                     presets[s].c_str(), kModels[model], max_violation[s][model], worst_run[s][model].c_str());
+        return cms::cli::kExitFailed;
+      }
     }
   }
   return cms::cli::kExitOk;

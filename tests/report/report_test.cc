@@ -223,6 +223,33 @@ std::vector<std::string> RowAfter(const std::string& text, const std::string& he
   return {};
 }
 
+TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) {
+  const std::string dir = ScratchDir("table5_beside");
+  const std::string md = dir + "/page.md";
+  {
+    std::ofstream page(md);
+    page << "# A page\n\nOwn text before.\n\n<!-- cms_table5 begin -->\nold table\n<!-- cms_table5 end -->\n"
+            "\nOwn text after.\n";
+  }
+  const CommandResult r = testing::RunProgram(CMS_TABLE5_BIN, "--quick --beside=paper --out=" + md, false);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string text = ReadAll(md);
+  EXPECT_EQ(text.find("# A page\n\nOwn text before.\n\n<!-- cms_table5 begin -->\n"), 0u) << text;
+  EXPECT_NE(text.find("<!-- cms_table5 end -->\n\nOwn text after.\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("old table"), std::string::npos) << text;
+  EXPECT_NE(text.find("\n## Results: the paper's Table V in simulation"), std::string::npos) << text;  // demoted
+  EXPECT_NE(text.find("--preset=paper"), std::string::npos) << text;
+  // Every row: SM, AM, SM paper, AM paper, floor, the four active, floor active, paper SM, paper AM.
+  const std::vector<std::string> cells = RowAfter(text, "#### f_y [", "f_y");
+  ASSERT_EQ(cells.size(), 12u) << text;
+  for (const std::string& c : cells) EXPECT_TRUE(std::isfinite(std::stod(c))) << c;
+  // Safety and speed for each setup.
+  EXPECT_NE(text.find("- paper AM: 7 runs"), std::string::npos) << text;
+  EXPECT_NE(text.find("- default AM: 7 runs"), std::string::npos) << text;
+  EXPECT_NE(text.find("| default AM | "), std::string::npos) << text;
+  fs::remove_all(dir);
+}
+
 TEST(CmsTable5, QuickModeComputesEveryCellAndWritesRunsTheReportDraws) {
   const std::string dir = ScratchDir("table5");
   const std::string md = dir + "/results.md";
