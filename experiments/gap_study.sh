@@ -17,7 +17,8 @@ battery=""
 for name in f_x_pulse_A4_D3 f_x_doublet_A4_D1 f_y_pulse_A4_D3 f_y_doublet_A4_D1; do
   battery="$battery,$out/refs/battery/$name.h5"
 done
-# The double lane change of io/vehicle_maneuver.h at 80 km/h (built in memory as dlc:80).
-references="$out/refs/city60.h5,dlc:80${battery},$out/refs/city332.h5"
+# The double lane change of io/vehicle_maneuver.h at 80 and 60 km/h (built in memory as dlc:SPEED; the
+# slower one needs the longer look-ahead, and no test uses it).
+references="$out/refs/city60.h5,dlc:80,dlc:60${battery},$out/refs/city332.h5"
 "$bin/cms_gap_study" --references="$references" --yardstick_dir="$out/yardsticks" --out="$out/study.csv" "$@"
 echo "wrote $out/study.csv"
