@@ -73,9 +73,9 @@ struct CmsParameters {
   double angular_velocity_delay = 0.072;
 
   // docs/model.md, eq. (14) and Sec. III-D (online only). The defaults depart from the paper's
-  // alpha = 0.1 and beta = 1 (docs/online.md, "Presets"; docs/gap.md has the measurements): with
-  // beta = 1 a longer horizon tracks worse, and the tightening costs tracking while the safety filter,
-  // not the tightening, keeps every command within Table II.
+  // alpha = 0.1 and beta = 1 (docs/online.md, "Presets"; docs/gap.md has the measurements): on the
+  // default grid beta = 1 costs up to 0.04 of gap and the tightening up to 0.16, and the safety
+  // filter, not the tightening, keeps every command within Table II.
   int tightening_steps = 8;         // N_tight
   double tightening_alpha = 0.0;    // alpha (paper: 0.1)
   double levenberg_marquardt = 0.01;  // beta (paper: 1)
