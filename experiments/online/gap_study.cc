@@ -45,6 +45,10 @@ DEFINE_string(yardstick_dir, "out/yardsticks", "where the offline optima are kep
 DEFINE_string(out, "", "CSV file of the results (one row per variant, reference and pair)");
 DEFINE_string(variants, "all", "comma-separated variant names, or all (see --list)");
 DEFINE_string(pairs, "sm:ideal,am:vibration", "comma-separated controller:plant pairs");
+DEFINE_string(runs_dir, "", "if set, each closed-loop run is written there as VARIANT_REFERENCE_MODEL_PLANT.h5 (cms_online's layout)");
+DEFINE_bool(yardstick_restart, false,
+            "also solve each 12 ms optimum from the first variant's closed-loop run (padded at rest over the "
+            "hold) and keep the solution with the lower objective of eq. (11) (docs/gap.md, \"Local optima\")");
 DEFINE_bool(list, false, "print the variants and their config keys, then exit");
 DEFINE_string(custom, "", "one more variant, custom, of preset default: config keys separated by ';'");
 DEFINE_double(end_hold, 10.0,
@@ -169,13 +173,39 @@ Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy
   return out;
 }
 
+// The closed-loop run as a warm start of the 12 ms optimum of the held reference: q, v, u of the run's
+// samples, then at rest where the run ended over the hold (the solver repairs the junction).
+OfflineSolution RunAsWarmStart(const CmsParameters& p, const Trajectory& run, int held_samples, OfflineModel model) {
+  OfflineSolution w;
+  w.model = model;
+  w.stage_steps = 1;
+  w.sample_time = p.sample_time;
+  w.stage_time = p.sample_time;
+  const int n = static_cast<int>(run.time.size());
+  w.time = Eigen::VectorXd::LinSpaced(held_samples, 0.0, (held_samples - 1) * p.sample_time);
+  w.q.resize(held_samples, kNumAxes);
+  w.v.setZero(held_samples, kNumAxes);
+  w.u.setZero(held_samples, kNumAxes);
+  w.w.setZero(held_samples, 6);
+  for (int i = 0; i < held_samples; ++i) {
+    const int j = std::min(i, n - 1);
+    w.q.row(i) = run.q.row(j);
+    if (i < n) {
+      w.v.row(i) = run.v.row(i);
+      w.u.row(i) = run.u.row(i);
+    }
+  }
+  return w;
+}
+
 // The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model,
 // over the samples up to t_end. The optimum is of the reference with its last sample held for
 // --end_hold seconds: the closed loop's controller assumes that the last sample continues (it holds it in
 // its preview), and an optimum that knows the signal stops would give up the last seconds' sustained cues
 // for a cheaper end, which no controller without that knowledge could do.
 double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
-                       double t_end, bool* converged) {
+                       double t_end, bool* converged, const Trajectory* restart_run = nullptr,
+                       const std::string& restart_name = "") {
   const Recording held = HoldLastSample(ref.recording, FLAGS_end_hold);
   char hold_tag[32] = "";
   if (FLAGS_end_hold > 0.0) std::snprintf(hold_tag, sizeof(hold_tag), "_hold%g", FLAGS_end_hold);
@@ -201,6 +231,28 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     plan = ToTrajectory(s);
     WriteTrajectory(plan, path);
     std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
+  }
+  if (restart_run != nullptr) {
+    const std::string restart_path = path.substr(0, path.size() - 3) + "_from_" + restart_name + ".h5";
+    Trajectory other;
+    if (stat(restart_path.c_str(), &st) == 0) {
+      other = ReadTrajectory(restart_path);
+    } else {
+      OfflineOptions o;
+      o.model = model;
+      o.stage_steps = steps;
+      CmsParameters offline_params = p;
+      offline_params.stage_steps = steps;
+      const OfflineSolution warm = RunAsWarmStart(p, *restart_run, static_cast<int>(held.size()), model);
+      const OfflineSolution s = SolveOffline(offline_params, held, o, &warm);
+      other = ToTrajectory(s);
+      WriteTrajectory(other, restart_path);
+      std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s, %s, objective %.6g against %.6g)\n",
+                   restart_path.c_str(), s.summary.wall_time, ToString(s.summary.status).c_str(), s.summary.objective,
+                   plan.objective);
+      if (!Converged(s.summary.status)) other.objective = std::numeric_limits<double>::infinity();
+    }
+    if (other.objective < plan.objective) plan = other;
   }
   Eigen::MatrixXd y_reference_at_ts(held.size(), kNy);
   y_reference_at_ts << held.specific_force, held.angular_velocity;
@@ -250,6 +302,7 @@ int Run() {
     pairs.emplace_back(ParseControllerModel(pair.substr(0, colon)), ParsePlantKind(pair.substr(colon + 1)));
   }
   mkdir(FLAGS_yardstick_dir.c_str(), 0755);
+  if (!FLAGS_runs_dir.empty()) mkdir(FLAGS_runs_dir.c_str(), 0755);
   const CmsParameters base = DefaultParameters();
   std::vector<Reference> references;
   for (const std::string& spec : Split(FLAGS_references)) references.push_back(LoadReference(spec, base.sample_time));
@@ -280,7 +333,9 @@ int Run() {
         ApplyControlCycleConfig(keys, &o.cycle);
         ApplyPlantConfig(keys, &o.plant);  // e.g. plant.position_noise = 0: the estimation's share
         keys.CheckAllUsed();
+        // RunClosedLoop takes the filter and the RTI options from o itself, not from o.cycle.
         o.rti = o.cycle.rti;
+        o.kalman = o.cycle.kalman;
         if (progress.enabled()) {
           o.progress = [&](int step, int total) {
             if (progress.Due(step == total)) {
@@ -291,12 +346,17 @@ int Run() {
         }
         ClosedLoopSummary s;
         const Trajectory run = RunClosedLoop(p, ref.recording, o, &s);
+        if (!FLAGS_runs_dir.empty()) {
+          WriteTrajectory(run, FLAGS_runs_dir + "/" + v.name + "_" + ref.name + "_" + ToString(model) + "_" +
+                                   ToString(plant) + ".h5");
+        }
         const Trajectory felt =
             AlignedWithReference(run, PlantSimulator(p, o.plant, p.x_neutral()).delay_samples());
         const double t_end = felt.time(felt.time.size() - 1);
         if (!have_best) {
           bool converged = true;
-          best = OptimumTracking(base, ref, yardstick_model, 1, t_end, &converged);
+          best = OptimumTracking(base, ref, yardstick_model, 1, t_end, &converged,
+                                 FLAGS_yardstick_restart ? &run : nullptr, v.name);
           best48 = OptimumTracking(base, ref, yardstick_model, 4, t_end, &converged);
           all_good = all_good && converged;
           have_best = true;
