@@ -31,7 +31,11 @@ struct KalmanOptions {
   VecAxes process_noise_q = VecAxes::Constant(1e-6);
   VecAxes process_noise_v = VecAxes::Constant(1e-5);
   // Standard deviations of the sensors: position encoders of all 8 axes, velocity of axes 0 and 7.
-  VecAxes measurement_noise_q = VecAxes::Constant(1e-4);
+  // measurement_noise_q is a tuning, ten times the encoders' 1e-4: the MPC's output weights turn
+  // estimate noise into felt motion (the closed loop on the ideal plant with 1e-4 encoder noise moves the
+  // head by it), and a filter that trusts the commanded motion more removes most of that while the
+  // position controller follows the increments closely (docs/estimation_and_plant.md, "Defaults").
+  VecAxes measurement_noise_q = VecAxes::Constant(1e-3);
   Eigen::Vector2d measurement_noise_v = Eigen::Vector2d::Constant(1e-3);
   // Prior standard deviations around the state given to Reset(). Deliberately wide, so that the
   // first measurements dominate a poor initial guess.
