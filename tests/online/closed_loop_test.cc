@@ -74,7 +74,7 @@ TEST(ClosedLoop, PaperSetupOnTheIdealPlantIsWithinTwentyPercentOfTheOfflineOptim
 // tracking part of eq. (12) of the run's IMU (noise-free; the position sensors keep their noise) over
 // that of the optimum on the 12 ms grid, solved on the reference with its last sample held for 10 s
 // and compared over the reference's own samples. The reference: the battery's f_x doublet (4 m/s^2,
-// 1 s; 9 s in all), where the gap study measured 1.02 for the default and 1.56 for the paper's setup.
+// 1 s; 9 s in all), where the gap study measured 1.01 for the default and 1.56 for the paper's setup.
 TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
   constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
   const CmsParameters p = DefaultParameters();
@@ -116,6 +116,43 @@ TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet
   // The paper's setup is far from it on this signal: the bound tells the setups apart.
   EXPECT_GT(paper_gap, 1.3);
   std::printf("gap: default %.4f, paper %.4f\n", default_gap, paper_gap);
+}
+
+// The position encoders' noise (the plant's default 1e-4) is not felt: the run's weighted output error
+// (tracking part of eq. 12, noise-free IMU) with it is that of the run without it to within a tenth of
+// what the filter tuned to the encoders (measurement_noise_q = 1e-4) let through, 3e-4 on this weak
+// signal (the battery's f_z doublet, 1 m/s^2, 1 s, whose whole error is 6.8e-4; docs/gap.md, "The
+// estimator's share").
+TEST(ClosedLoop, EncoderNoiseIsNotFeltOnAWeakSignal) {
+  constexpr double kFeltNoiseBound = 3e-5;  // weighted output error the encoder noise may add
+  const CmsParameters p = DefaultParameters();
+  Recording reference;
+  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
+    if (entry.file_name == "f_z_doublet_A1_D1.h5") reference = MakeSyntheticSignal(entry.options);
+  }
+  ASSERT_GT(reference.size(), 0) << "no f_z_doublet_A1_D1 in the battery";
+  const auto felt_error = [&](double position_noise, double filter_position_noise) {
+    ClosedLoopOptions options;
+    options.kalman.measurement_noise_q.setConstant(filter_position_noise);
+    options.plant.kind = PlantKind::kIdeal;
+    options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
+    options.plant.position_noise = position_noise;
+    ClosedLoopSummary summary;
+    const Trajectory run = RunClosedLoop(p, reference, options, &summary);
+    EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+    EXPECT_EQ(summary.rti.fallbacks, 0);
+    return MeanOutputCost(p, run, OutputSource::kMeasured);
+  };
+  const double encoder_noise = PlantOptions().position_noise;
+  const double filter_default = KalmanOptions().measurement_noise_q(0);
+  const double without = felt_error(0.0, filter_default);
+  const double with = felt_error(encoder_noise, filter_default);
+  const double with_encoder_tuned_filter = felt_error(encoder_noise, encoder_noise);
+  std::printf("felt error: without encoder noise %.4g, with %.4g, with the filter at the encoders' noise %.4g\n",
+              without, with, with_encoder_tuned_filter);
+  EXPECT_LE(std::abs(with - without), kFeltNoiseBound);
+  // The bound tells the tunings apart: a filter that trusts the encoders passes their noise on.
+  EXPECT_GT(with_encoder_tuned_filter - without, 3.0 * kFeltNoiseBound);
 }
 
 TEST(ClosedLoop, WarmStartTracksTheOfflinePlan) {
