@@ -39,7 +39,7 @@ ${program_rows}};
 }  // namespace cms::testing
 ")
 
-cms_add_test(cli_tests cli_contract_test.cc)
+cms_add_test(cli_tests cli_contract_test.cc gap_study_test.cc)
 target_include_directories(cli_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_definitions(cli_tests PRIVATE CMS_VERSION="${PROJECT_VERSION}")
 add_dependencies(cli_tests ${cms_programs})

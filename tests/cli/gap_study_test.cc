@@ -1,0 +1,103 @@
+// cms_gap_study (experiments/online/gap_study.cc, docs/gap.md) on a short reference: a variant's filter
+// keys reach its closed loop, and --yardstick_restart keeps a second 12 ms optimum, started from the run.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_programs.h"
+
+namespace cms {
+namespace {
+
+std::string PathOf(const std::string& name) {
+  for (const testing::ProgramPath& p : testing::kPrograms) {
+    if (name == p.name) return p.path;
+  }
+  return "";
+}
+
+int RunTool(const std::string& program, const std::string& arguments, std::string* output) {
+  const std::string command = "'" + PathOf(program) + "' " + arguments + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[4096];
+  size_t read;
+  while ((read = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) output->append(buffer, read);
+  const int status = ::pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The rows of a cms_gap_study CSV, each a map from column name to text.
+std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> header;
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream fields(line);
+    std::string cell;
+    while (std::getline(fields, cell, ',')) cells.push_back(cell);
+    if (header.empty()) {
+      header = cells;
+      continue;
+    }
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+class GapStudy : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = ::testing::TempDir() + "gap_study_" + std::to_string(::getpid());
+    std::filesystem::create_directories(dir_);
+    std::string out;
+    // A weak vertical doublet, 1 m/s^2 for 1 s: the encoders' noise is a large part of its error.
+    ASSERT_EQ(RunTool("cms_signal", "--shape=doublet --channel=f_z --amplitude=1 --duration=1 --lead_in=1 --tail=1 --out=" +
+                                    dir_ + "/fz.h5",
+                  &out),
+              0)
+        << out;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string dir_;
+};
+
+TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondOptimum) {
+  std::string out;
+  const std::string args = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false "
+                           "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart "
+                           "--custom='kalman.measurement_noise_q = 1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4'";
+  ASSERT_EQ(RunTool("cms_gap_study", args, &out), 0) << out;
+  const auto rows = ReadCsv(dir_ + "/study.csv");
+  ASSERT_EQ(rows.size(), 2u) << out;
+  std::map<std::string, std::map<std::string, std::string>> by_variant;
+  for (const auto& row : rows) by_variant[row.at("variant")] = row;
+  ASSERT_EQ(by_variant.count("custom"), 1u);
+  ASSERT_EQ(by_variant.count("default"), 1u);
+  const double custom = std::stod(by_variant["custom"].at("online_tracking"));
+  const double def = std::stod(by_variant["default"].at("online_tracking"));
+  // The filter tuned to the encoders (1e-4) lets their noise through; the default (1e-3) does not
+  // (docs/gap.md, "The estimator's share"): the runs differ, so the key reached the run.
+  EXPECT_GT(custom, 1.1 * def) << "custom " << custom << ", default " << def;
+  // Both rows have the same yardstick; the restart's optimum is solved from the first variant's run.
+  EXPECT_EQ(by_variant["custom"].at("best_tracking"), by_variant["default"].at("best_tracking"));
+  struct stat st;
+  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
+  EXPECT_NE(out.find("objective"), std::string::npos) << out;
+}
+
+}  // namespace
+}  // namespace cms
