@@ -12,8 +12,11 @@
 // AM optimum (the best motion each plant can give, measured with the model that is that plant). The
 // optima are solved once (cms_offline's defaults, --stage_steps=1 and 4) on the reference with its last
 // sample held for --end_hold seconds (10 by default), and kept in --yardstick_dir as
-// <reference>_<model>_m<steps>_hold<seconds>.h5. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a
-// run left the limits or fell back, 2 bad input.
+// <reference>_<model>_m<steps>_hold<seconds>.h5. With --yardstick_restart the 12 ms optimum is solved
+// a second time, from the first variant's closed-loop run, and the one with the lower objective of
+// eq. (11) is the yardstick (cached as ..._from_<variant>.h5; docs/gap.md, "Local optima"). --runs_dir
+// keeps every run. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a run left the
+// limits or fell back, 2 bad input.
 #include <gflags/gflags.h>
 #include <sys/stat.h>
 
@@ -45,7 +48,9 @@ DEFINE_string(yardstick_dir, "out/yardsticks", "where the offline optima are kep
 DEFINE_string(out, "", "CSV file of the results (one row per variant, reference and pair)");
 DEFINE_string(variants, "all", "comma-separated variant names, or all (see --list)");
 DEFINE_string(pairs, "sm:ideal,am:vibration", "comma-separated controller:plant pairs");
-DEFINE_string(runs_dir, "", "if set, each closed-loop run is written there as VARIANT_REFERENCE_MODEL_PLANT.h5 (cms_online's layout)");
+DEFINE_string(runs_dir, "",
+              "if set, each closed-loop run is written there as VARIANT_REFERENCE_MODEL_PLANT.h5 (cms_online's "
+              "layout)");
 DEFINE_bool(yardstick_restart, false,
             "also solve each 12 ms optimum from the first variant's closed-loop run (padded at rest over the "
             "hold) and keep the solution with the lower objective of eq. (11) (docs/gap.md, \"Local optima\")");
@@ -237,6 +242,8 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     Trajectory other;
     if (stat(restart_path.c_str(), &st) == 0) {
       other = ReadTrajectory(restart_path);
+      // A restart that did not converge is kept in the cache but never taken.
+      if (other.status != ToString(OfflineStatus::kSolved)) other.objective = std::numeric_limits<double>::infinity();
     } else {
       OfflineOptions o;
       o.model = model;
