@@ -9,6 +9,7 @@
 
 #include "io/errors.h"
 #include "io/h5_util.h"
+#include "online/presets.h"
 #include "online/stage_cost.h"
 
 namespace cms {
@@ -400,6 +401,14 @@ Trajectory RunClosedLoop(const CmsParameters& params, const Recording& reference
     return Run<PlainStageModel>(params, reference, options, summary, trace);
   }
   return Run<AugmentedStageModel>(params, reference, options, summary, trace);
+}
+
+void ApplyPreset(const std::string& name, CmsParameters* params, ClosedLoopOptions* options) {
+  options->cycle.rti = options->rti;
+  options->cycle.kalman = options->kalman;
+  ApplyPreset(name, params, &options->cycle);
+  options->rti = options->cycle.rti;
+  options->kalman = options->cycle.kalman;
 }
 
 }  // namespace cms

@@ -113,6 +113,11 @@ struct SupervisorTrace {
 void WriteRunWithSupervisor(const Trajectory& run, const SupervisorTrace& trace, double sample_time,
                             const std::string& path);
 
+// Applies the preset `name` (online/presets.h: its core keys to *params, its rti.* and kalman.* keys to
+// options->rti and options->kalman, the members RunClosedLoop takes over those of options->cycle).
+// Throws InputError for an unknown preset.
+void ApplyPreset(const std::string& name, CmsParameters* params, ClosedLoopOptions* options);
+
 // Runs the closed loop over the whole recording. Throws InputError if the recording's sample time is
 // not t_s, it is shorter than one stage, or the warm start does not fit.
 Trajectory RunClosedLoop(const CmsParameters& params, const Recording& reference,

@@ -98,10 +98,7 @@ int main(int argc, char** argv) {
   cms::Recording reference;
   cms::Trajectory warm_start;
   try {
-    options.cycle.rti = options.rti;
-    options.cycle.kalman = options.kalman;
-    cms::ApplyPreset(FLAGS_preset, &params, &options.cycle);
-    options.rti = options.cycle.rti;
+    cms::ApplyPreset(FLAGS_preset, &params, &options);
     if (!FLAGS_config.empty()) {
       cms::ConfigFile config = cms::ConfigFile::Load(FLAGS_config);
       cms::ApplyConfig(config, &params);

@@ -144,8 +144,7 @@ int main(int argc, char** argv) {
                                cms::ControllerModel model, const cms::Recording& reference, uint32_t seed) {
     cms::ClosedLoopOptions options;
     cms::CmsParameters setup = controller;  // its model; the grid, beta and alpha of the preset
-    cms::ApplyPreset(FLAGS_preset, &setup, &options.cycle);
-    options.rti = options.cycle.rti;
+    cms::ApplyPreset(FLAGS_preset, &setup, &options);
     options.model = model;
     options.plant.kind = cms::PlantKind::kVibration;
     options.plant.seed = seed;

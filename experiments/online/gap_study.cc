@@ -332,9 +332,7 @@ int Run() {
         o.model = model;
         o.plant.kind = plant;
         o.plant.imu_force_noise = o.plant.imu_rate_noise = 0.0;  // y_measured: the felt motion
-        o.cycle.rti = o.rti;
-        o.cycle.kalman = o.kalman;
-        ApplyPreset(v.preset, &p, &o.cycle);
+        ApplyPreset(v.preset, &p, &o);
         ConfigFile keys = ConfigFile::Parse(v.keys, "variant " + v.name);
         ApplyConfig(keys, &p);
         ApplyControlCycleConfig(keys, &o.cycle);

@@ -177,7 +177,10 @@ int main(int argc, char** argv) {
   std::vector<cms::CmsParameters> setup_params(setups, cms::DefaultParameters());
   std::vector<cms::ControlCycleOptions> setup_cycle(setups);
   try {
-    for (int s = 0; s < setups; ++s) cms::ApplyPreset(presets[s], &setup_params[s], &setup_cycle[s]);
+    for (int s = 0; s < setups; ++s) {
+      setup_cycle[s].kalman = cms::ClosedLoopOptions::TightPrior();  // the closed loop's filter
+      cms::ApplyPreset(presets[s], &setup_params[s], &setup_cycle[s]);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cms_table5: error: %s\n", e.what());
     return kExitBadInput;
@@ -243,7 +246,8 @@ int main(int argc, char** argv) {
     const cms::CmsParameters& params = setup_params[setup];
     cms::ClosedLoopOptions options;
     options.cycle = setup_cycle[setup];
-    options.rti = options.cycle.rti;
+    options.rti = options.cycle.rti;  // RunClosedLoop takes these two from options, not options.cycle
+    options.kalman = options.cycle.kalman;
     options.model = model == 0 ? cms::ControllerModel::kSm : cms::ControllerModel::kAm;
     options.plant = plant;
     options.plant_params = FLAGS_plant_config.empty() ? nullptr : &plant_params;

@@ -49,8 +49,7 @@ TEST(ClosedLoop, PaperSetupOnTheIdealPlantIsWithinTwentyPercentOfTheOfflineOptim
   // 48 ms grid.
   CmsParameters p = DefaultParameters();
   ClosedLoopOptions options;
-  ApplyPreset("paper", &p, &options.cycle);
-  options.rti = options.cycle.rti;
+  ApplyPreset("paper", &p, &options);
   const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 15.0);
   const OfflineSolution offline = SolveOffline(p, reference, OfflineOptions());
   ASSERT_TRUE(Converged(offline.summary.status)) << offline.summary.BriefReport();
@@ -92,8 +91,7 @@ TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet
   const auto gap = [&](const std::string& preset) {
     CmsParameters pp = p;
     ClosedLoopOptions options;
-    ApplyPreset(preset, &pp, &options.cycle);
-    options.rti = options.cycle.rti;
+    ApplyPreset(preset, &pp, &options);
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
     ClosedLoopSummary summary;
@@ -153,6 +151,23 @@ TEST(ClosedLoop, EncoderNoiseIsNotFeltOnAWeakSignal) {
   EXPECT_LE(std::abs(with - without), kFeltNoiseBound);
   // The bound tells the tunings apart: a filter that trusts the encoders passes their noise on.
   EXPECT_GT(with_encoder_tuned_filter - without, 3.0 * kFeltNoiseBound);
+}
+
+// A preset reaches the options RunClosedLoop uses (its own rti and kalman, which it takes over the
+// cycle's), and leaves the closed loop's tight filter prior alone.
+TEST(ClosedLoop, ApplyPresetSetsTheOptionsTheRunUses) {
+  CmsParameters p = DefaultParameters();
+  ClosedLoopOptions options;
+  ASSERT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
+  ApplyPreset("paper", &p, &options);
+  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kQp);  // rti.advanced_step = 0
+  EXPECT_EQ(options.cycle.rti.feedback_phase, FeedbackPhase::kQp);
+  EXPECT_EQ(p.horizon, 60);
+  EXPECT_EQ(options.kalman.initial_std_q, ClosedLoopOptions::TightPrior().initial_std_q);
+  ApplyPreset("default", &p, &options);
+  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
+  EXPECT_EQ(p.horizon, DefaultParameters().horizon);
+  EXPECT_THROW(ApplyPreset("nonesuch", &p, &options), InputError);
 }
 
 TEST(ClosedLoop, WarmStartTracksTheOfflinePlan) {
