@@ -216,17 +216,21 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
   if (FLAGS_end_hold > 0.0) std::snprintf(hold_tag, sizeof(hold_tag), "_hold%g", FLAGS_end_hold);
   const std::string path = FLAGS_yardstick_dir + "/" + ref.name + "_" + (model == OfflineModel::kAm ? "am" : "sm") +
                            "_m" + std::to_string(steps) + hold_tag + ".h5";
-  Trajectory plan;
-  struct stat st;
-  if (stat(path.c_str(), &st) == 0) {
-    plan = ReadTrajectory(path);
-  } else {
+  // The optimum on the grid of `steps`, from cms_offline's own start or from `warm`.
+  const auto solve = [&](const OfflineSolution* warm) {
     OfflineOptions o;
     o.model = model;
     o.stage_steps = steps;
     CmsParameters offline_params = p;
     offline_params.stage_steps = steps;
-    const OfflineSolution s = SolveOffline(offline_params, held, o);
+    return SolveOffline(offline_params, held, o, warm);
+  };
+  Trajectory plan;
+  struct stat st;
+  if (stat(path.c_str(), &st) == 0) {
+    plan = ReadTrajectory(path);
+  } else {
+    const OfflineSolution s = solve(nullptr);
     if (!Converged(s.summary.status)) {
       std::fprintf(stderr, "cms_gap_study: the optimum of %s (%s, m = %d) did not converge: %s\n",
                    ref.name.c_str(), model == OfflineModel::kAm ? "AM" : "SM", steps,
@@ -245,13 +249,8 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
       // A restart that did not converge is kept in the cache but never taken.
       if (other.status != ToString(OfflineStatus::kSolved)) other.objective = std::numeric_limits<double>::infinity();
     } else {
-      OfflineOptions o;
-      o.model = model;
-      o.stage_steps = steps;
-      CmsParameters offline_params = p;
-      offline_params.stage_steps = steps;
       const OfflineSolution warm = RunAsWarmStart(p, *restart_run, static_cast<int>(held.size()), model);
-      const OfflineSolution s = SolveOffline(offline_params, held, o, &warm);
+      const OfflineSolution s = solve(&warm);
       other = ToTrajectory(s);
       WriteTrajectory(other, restart_path);
       std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s, %s, objective %.6g against %.6g)\n",

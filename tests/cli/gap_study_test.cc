@@ -4,8 +4,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -14,6 +12,7 @@
 #include <vector>
 
 #include "cli_programs.h"
+#include "tests/common/run_command.h"
 
 namespace cms {
 namespace {
@@ -25,15 +24,11 @@ std::string PathOf(const std::string& name) {
   return "";
 }
 
+// Runs a program of the project with stderr merged into *output; returns its exit code.
 int RunTool(const std::string& program, const std::string& arguments, std::string* output) {
-  const std::string command = "'" + PathOf(program) + "' " + arguments + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t read;
-  while ((read = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) output->append(buffer, read);
-  const int status = ::pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const testing::CommandResult r = testing::RunProgram(PathOf(program), arguments);
+  *output += r.output;
+  return r.exit_code;
 }
 
 // The rows of a cms_gap_study CSV, each a map from column name to text.
