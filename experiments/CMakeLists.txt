@@ -23,6 +23,6 @@ endif()
 # The online controller's gap to the best achievable motion (docs/results.md; experiments/gap_study.sh).
 if(TARGET cms_online AND TARGET cms_cli)
   add_executable(cms_gap_study online/gap_study.cc)
-  target_link_libraries(cms_gap_study PRIVATE cms_online cms_offline_lib cms_cli)
+  target_link_libraries(cms_gap_study PRIVATE cms_online cms_offline_online_start cms_cli)
 endif()
 cms_install_programs(cms_core_bench cms_live_log_bench cms_table5 cms_warm_start_study cms_gap_study)

@@ -4,10 +4,15 @@
 //
 //   cms_offline --reference=REC.h5 --out=SOL.h5 [--model=sm|am] [--stage_steps=4] [--config=FILE]
 //               [--warm_start=SOL.h5] [--hessian=hybrid|gauss-newton|exact|lbfgs] [--tol=1e-6]
-//               [--max_iter=1000] [--max_wall_time=0] [--end_hold=0] [--progress=false]
+//               [--max_iter=1000] [--max_wall_time=0] [--end_hold=0] [--online_start]
+//               [--progress=false]
 // --end_hold=S solves the reference followed by S seconds of its last sample held: what a controller
 // that holds the last sample assumes follows, so that the optimum does not profit from knowing that the
 // signal ends (docs/gap.md, "The recording's end").
+// --online_start solves a second time, started from the online controller's closed-loop run over the
+// same reference, and keeps the solution with the lower objective of eq. (11): the problem has local
+// optima (the wrist's ways of turning), and the online run sometimes finds the better one
+// (offline/online_start.h, docs/offline.md "A second start").
 //
 // Progress (iteration, objective, infeasibility, elapsed time) goes to stderr at most once a
 // second (--progress=false, or --quiet, silences it); the summary table to stdout. Exit codes
@@ -16,6 +21,7 @@
 #include <gflags/gflags.h>
 #include <malloc.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -30,6 +36,7 @@
 #include "io/trajectory.h"
 #include "offline/offline_trajectory.h"
 #include "offline/offline_solver.h"
+#include "offline/online_start.h"
 #include "offline/solution_file.h"
 
 DEFINE_string(reference, "",
@@ -55,6 +62,10 @@ DEFINE_int32(hybrid_stall_iterations, 3,
 DEFINE_double(end_hold, 0.0,
               "seconds of the reference's last sample held after its end (the solution covers them too; "
               "cms_compare compares over the run's samples; docs/gap.md, \"The recording's end\")");
+DEFINE_bool(online_start, false,
+            "also solve from the online controller's run over the reference (preset default; SM on the ideal "
+            "plant, AM on the vibrating one) and keep the lower objective of eq. (11): about twice the time "
+            "(docs/offline.md, \"A second start\")");
 DEFINE_string(ipopt, "", "extra Ipopt options, 'name=value[,name=value...]' (for experiments)");
 
 namespace {
@@ -132,6 +143,12 @@ int main(int argc, char** argv) {
     BadInput(message.rfind(FLAGS_reference, 0) == 0 ? message : FLAGS_reference + ": " + message);
   }
 
+  // The closed loop runs at t_s: the online start needs the reference sampled there.
+  if (FLAGS_online_start && std::abs(recording.sample_time - params.sample_time) > 1e-9) {
+    BadInput(FLAGS_reference + ": --online_start needs the reference sampled at t_s = " +
+             std::to_string(params.sample_time) + " s, not " + std::to_string(recording.sample_time) + " s");
+  }
+
   cms::OfflineSolution warm;
   if (!FLAGS_warm_start.empty()) {
     try {
@@ -151,9 +168,12 @@ int main(int argc, char** argv) {
     };
   }
   cms::OfflineSolution solution;
+  cms::TwoStartsReport starts;
+  const cms::OfflineSolution* first_start = FLAGS_warm_start.empty() ? nullptr : &warm;
   try {
-    solution =
-        cms::SolveOffline(params, recording, options, FLAGS_warm_start.empty() ? nullptr : &warm);
+    solution = FLAGS_online_start
+                   ? cms::SolveOfflineFromTwoStarts(params, recording, options, first_start, &starts)
+                   : cms::SolveOffline(params, recording, options, first_start);
   } catch (const cms::InputError& e) {
     // The reference and the options were checked above: what is left is the warm start.
     BadInput((FLAGS_warm_start.empty() ? std::string() : FLAGS_warm_start + ": ") + e.what());
@@ -167,6 +187,17 @@ int main(int argc, char** argv) {
     out.numeric_attributes["end_hold"] = recording.numeric_attributes.count("end_hold")
                                              ? recording.numeric_attributes.at("end_hold")
                                              : 0.0;
+    if (FLAGS_online_start) {
+      // Which start the solution comes from, and both objectives (docs/formats.md).
+      out.string_attributes["start"] = starts.online_start_taken ? "online" : "first";
+      out.numeric_attributes["objective_first_start"] = starts.first.objective;
+      out.numeric_attributes["objective_online_start"] = starts.online.objective;
+      out.string_attributes["status_first_start"] = cms::ToString(starts.first.status);
+      out.string_attributes["status_online_start"] = cms::ToString(starts.online.status);
+      out.numeric_attributes["wall_time_first_start"] = starts.first.wall_time;
+      out.numeric_attributes["wall_time_online_run"] = starts.online_run_wall_time;
+      out.numeric_attributes["wall_time_online_start"] = starts.online.wall_time;
+    }
     cms::WriteTrajectory(out, FLAGS_out);
   } catch (const cms::InputError& e) {
     BadInput(std::string("--out: ") + e.what());
@@ -174,6 +205,15 @@ int main(int argc, char** argv) {
   std::cout << "model " << cms::ToString(solution.model) << ", T = " << solution.stage_time
             << " s, hessian " << cms::ToString(options.hessian) << ", reference " << FLAGS_reference
             << "\n"
-            << solution.summary.FullReport() << "written " << FLAGS_out << "\n";
+            << solution.summary.FullReport();
+  if (FLAGS_online_start) {
+    std::cout << "starts: " << (FLAGS_warm_start.empty() ? "at rest" : FLAGS_warm_start) << " "
+              << cms::ToString(starts.first.status) << ", objective " << starts.first.objective << " ("
+              << starts.first.wall_time << " s); online run (" << starts.online_run_wall_time << " s) "
+              << cms::ToString(starts.online.status) << ", objective " << starts.online.objective << " ("
+              << starts.online.wall_time << " s); kept: "
+              << (starts.online_start_taken ? "online" : "first") << "\n";
+  }
+  std::cout << "written " << FLAGS_out << "\n";
   return cms::Converged(solution.summary.status) ? kExitSolved : kExitNotConverged;
 }

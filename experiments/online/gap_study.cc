@@ -38,6 +38,7 @@
 #include "io/vehicle_maneuver.h"
 #include "offline/offline_solver.h"
 #include "offline/offline_trajectory.h"
+#include "offline/online_start.h"
 #include "online/closed_loop.h"
 #include "online/plant.h"
 #include "online/presets.h"
@@ -178,31 +179,6 @@ Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy
   return out;
 }
 
-// The closed-loop run as a warm start of the 12 ms optimum of the held reference: q, v, u of the run's
-// samples, then at rest where the run ended over the hold (the solver repairs the junction).
-OfflineSolution RunAsWarmStart(const CmsParameters& p, const Trajectory& run, int held_samples, OfflineModel model) {
-  OfflineSolution w;
-  w.model = model;
-  w.stage_steps = 1;
-  w.sample_time = p.sample_time;
-  w.stage_time = p.sample_time;
-  const int n = static_cast<int>(run.time.size());
-  w.time = Eigen::VectorXd::LinSpaced(held_samples, 0.0, (held_samples - 1) * p.sample_time);
-  w.q.resize(held_samples, kNumAxes);
-  w.v.setZero(held_samples, kNumAxes);
-  w.u.setZero(held_samples, kNumAxes);
-  w.w.setZero(held_samples, 6);
-  for (int i = 0; i < held_samples; ++i) {
-    const int j = std::min(i, n - 1);
-    w.q.row(i) = run.q.row(j);
-    if (i < n) {
-      w.v.row(i) = run.v.row(i);
-      w.u.row(i) = run.u.row(i);
-    }
-  }
-  return w;
-}
-
 // The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model,
 // over the samples up to t_end. The optimum is of the reference with its last sample held for
 // --end_hold seconds: the closed loop's controller assumes that the last sample continues (it holds it in
@@ -249,7 +225,10 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
       // A restart that did not converge is kept in the cache but never taken.
       if (other.status != ToString(OfflineStatus::kSolved)) other.objective = std::numeric_limits<double>::infinity();
     } else {
-      const OfflineSolution warm = RunAsWarmStart(p, *restart_run, static_cast<int>(held.size()), model);
+      // The run as a warm start: its samples, then at rest where it ended over the hold (the solver
+      // repairs the junction); the same second start as cms_offline --online_start's.
+      const OfflineSolution warm =
+          WarmStartFromRun(p, *restart_run, steps, (static_cast<int>(held.size()) - 1) / steps, model);
       const OfflineSolution s = solve(&warm);
       other = ToTrajectory(s);
       WriteTrajectory(other, restart_path);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <memory>
@@ -73,6 +74,46 @@ TEST_F(CmsOfflineCliTest, SolvesWritesTheTrajectoryAndPrintsTheTable) {
                                          "2 --stage_steps=2 --warm_start=" + out_);
   EXPECT_EQ(wrong_length.exit_code, 2) << wrong_length.output;
   std::remove((out_ + "2").c_str());
+}
+
+TEST_F(CmsOfflineCliTest, OnlineStartKeepsTheLowerObjectiveAndSaysWhichStartItCameFrom) {
+  const CliRun run = RunOffline("--reference=" + reference_ + " --out=" + out_ + " --online_start --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("kept: "), std::string::npos) << run.output;
+  const Trajectory t = ReadTrajectory(out_);
+  const double first = t.numeric_attributes.at("objective_first_start");
+  const double online = t.numeric_attributes.at("objective_online_start");
+  const std::string start = t.string_attributes.at("start");
+  EXPECT_TRUE(start == "first" || start == "online") << start;
+  EXPECT_DOUBLE_EQ(t.objective, start == "online" ? online : first);
+  EXPECT_LE(t.objective, std::min(first, online));
+  EXPECT_EQ(t.string_attributes.at("status_first_start"), "solved");
+  EXPECT_EQ(t.string_attributes.at("status_online_start"), "solved");
+  // Without the flag the file says nothing about starts.
+  ASSERT_EQ(RunOffline("--reference=" + reference_ + " --out=" + out_ + " --quiet").exit_code, 0);
+  EXPECT_EQ(ReadTrajectory(out_).string_attributes.count("start"), 0u);
+}
+
+TEST_F(CmsOfflineCliTest, OnlineStartRefusesAReferenceNotSampledAtTheControlPeriod) {
+  Recording coarse = ShortPulse(SignalChannel::kFx, SignalShape::kPulse, 2.0, 1.0);
+  Recording every_other;
+  every_other.sample_time = 2.0 * coarse.sample_time;
+  const int n = static_cast<int>(coarse.time.size()) / 2;
+  every_other.time.resize(n);
+  every_other.specific_force.resize(n, 3);
+  every_other.angular_velocity.resize(n, 3);
+  for (int i = 0; i < n; ++i) {
+    every_other.time(i) = coarse.time(2 * i);
+    every_other.specific_force.row(i) = coarse.specific_force.row(2 * i);
+    every_other.angular_velocity.row(i) = coarse.angular_velocity.row(2 * i);
+  }
+  WriteRecording(every_other, reference_);
+  // Solvable alone (the stage reference interpolates), refused with the online start.
+  EXPECT_EQ(RunOffline("--reference=" + reference_ + " --out=" + out_ + " --quiet").exit_code, 0);
+  const CliRun run = RunOffline("--reference=" + reference_ + " --out=" + out_ + " --online_start --quiet");
+  EXPECT_EQ(run.exit_code, 2) << run.output;
+  EXPECT_NE(run.output.find(reference_), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("--online_start needs the reference sampled at"), std::string::npos) << run.output;
 }
 
 TEST_F(CmsOfflineCliTest, EndHoldSolvesTheReferenceWithItsLastSampleHeld) {
