@@ -149,7 +149,7 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     out.y_reference.row(i) = ReferenceAt(reference, i).transpose();
     out.y_model.row(i) = controller.model().Output(x_model, u_applied).transpose();
     out.y_measured.row(i) = plant.imu().transpose();
-    out.timing_preparation[i] = step.qp_ran ? controller.last_step().preparation_time_s : 0.0;
+    out.timing_preparation[i] = step.qp_ran ? cycle.last_preparation_time_s() : 0.0;  // both plans with two
     out.timing_feedback[i] = controller.last_step().feedback_time_s;
     if (trace != nullptr) {
       trace->state[i] = static_cast<double>(step.state);
@@ -183,6 +183,10 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   out.numeric_attributes["mean_qp_iterations"] =
       rs.steps > 0 ? static_cast<double>(rs.qp_iteration_total) / rs.steps : 0.0;
   out.numeric_attributes["max_limit_violation"] = max_violation;
+  if (cycle_options.alternative.enabled) {
+    out.numeric_attributes["alternative_swaps"] = static_cast<double>(cycle.alternative_swaps());
+    out.numeric_attributes["alternative_restarts"] = static_cast<double>(cycle.alternative_restarts());
+  }
   out.numeric_attributes["sample_time"] = params.sample_time;
   out.string_attributes["supervisor_state"] = ToString(sup.state());
   std::vector<double> prep(out.timing_preparation.data(), out.timing_preparation.data() + n);

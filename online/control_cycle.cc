@@ -1,5 +1,7 @@
 #include "online/control_cycle.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -20,6 +22,19 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
   }
   if (!(qp_dump_min_interval_s >= 0.0) || qp_dump_max_files < 0) {
     if (why) *why = "qp_dump_min_interval_s and qp_dump_max_files must be >= 0";
+    return false;
+  }
+  const AlternativePlanOptions& a = alternative;
+  if (!(a.margin >= 0.0 && a.margin < 1.0) || a.check_interval < 1 || !(a.distinct_wrist > 0.0) ||
+      !std::isfinite(a.distinct_wrist) || !(a.useless_ratio > 1.0)) {
+    if (why) {
+      *why = "alternative plan: margin must be in [0, 1), check_interval >= 1, distinct_wrist finite and > 0, "
+             "useless_ratio > 1";
+    }
+    return false;
+  }
+  if (a.enabled && rti.feedback_phase != FeedbackPhase::kPredictor) {
+    if (why) *why = "alternative plan: needs the advanced step (rti.advanced_step = 1)";
     return false;
   }
   return true;
@@ -105,6 +120,27 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     options->qp_dump_min_interval_s = v;
   }
   count("qp_dump.max_files", 0, &options->qp_dump_max_files);
+  AlternativePlanOptions& a = options->alternative;
+  const std::string enabled = "alternative_plan.enabled";
+  if (config.Has(enabled)) {
+    const double v = config.TakeScalar(enabled);
+    if (v != 0.0 && v != 1.0) throw ConfigError(config.Where(enabled) + ": key '" + enabled + "' must be 0 or 1");
+    a.enabled = v == 1.0;
+  }
+  const std::string margin = "alternative_plan.margin";
+  if (config.Has(margin)) {
+    const double v = config.TakeScalar(margin);
+    if (!(v >= 0.0 && v < 1.0)) throw ConfigError(config.Where(margin) + ": key '" + margin + "' must be in [0, 1)");
+    a.margin = v;
+  }
+  count("alternative_plan.check_interval", 1, &a.check_interval);
+  positive("alternative_plan.distinct_wrist", &a.distinct_wrist);
+  const std::string useless = "alternative_plan.useless_ratio";
+  if (config.Has(useless)) {
+    const double v = config.TakeScalar(useless);
+    if (!(v > 1.0)) throw ConfigError(config.Where(useless) + ": key '" + useless + "' must be > 1");
+    a.useless_ratio = v;
+  }
 }
 
 template <typename Model>
@@ -113,6 +149,9 @@ ControlCycle<Model>::ControlCycle(const CmsParameters& params, const ControlCycl
     : params_(params),
       options_(options),
       controller_(params, options.rti),
+      alternative_(params, options.rti),
+      mirror_x_(params.horizon + 1, State::Zero()),
+      mirror_u_(params.horizon, VecU::Zero()),
       kalman_(params, options.kalman),
       guard_(options.guard),
       supervisor_(options.supervisor, options.initial_state),
@@ -134,6 +173,10 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
   controller_.Reset(x0);
   controller_.SetTrackingMode(initial == SupervisorState::kCueing ? TrackingMode::kOutput
                                                                    : TrackingMode::kState);
+  alternative_.Reset(x0);
+  alternative_prepared_ = false;
+  alternative_restart_pending_ = true;
+  samples_since_check_ = 0;
   kalman_.Reset(x_initial);
   guard_ = MeasurementGuard(options_.guard);
   supervisor_ = Supervisor(options_.supervisor, initial);
@@ -142,16 +185,84 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
 
 template <typename Model>
 void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
+  const auto start = std::chrono::steady_clock::now();
   const bool cueing = supervisor_.state() == SupervisorState::kCueing;
   const TrackingMode mode = cueing ? TrackingMode::kOutput : TrackingMode::kState;
   if (controller_.tracking_mode() != mode) controller_.SetTrackingMode(mode);
-  if (!RunsController(supervisor_.state())) return;
+  alternative_prepared_ = false;
+  if (!cueing) alternative_restart_pending_ = true;  // cueing starts again from one plan
+  if (!RunsController(supervisor_.state())) {
+    last_preparation_s_ = 0.0;
+    return;
+  }
   if (options_.rti.feedback_phase == FeedbackPhase::kPredictor && (!cueing || preview != nullptr)) {
     // The filter has predicted the next sample at the end of Step(): the QP is solved for it.
     controller_.Prepare(kalman_.state(), cueing ? *preview : rest_preview_);
+    if (cueing && options_.alternative.enabled) PrepareAlternative(*preview);
+  } else {
+    controller_.Prepare();
+  }
+  last_preparation_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+template <typename Model>
+void ControlCycle<Model>::PrepareAlternative(const std::vector<VecY>& preview) {
+  const AlternativePlanOptions& a = options_.alternative;
+  if (alternative_restart_pending_) {
+    // The plan (already moved on to this cycle) with the wrist turned the mirror way: axes 4 and 6
+    // reflected about their present positions, their velocities and accelerations negated after the
+    // present state.
+    const std::vector<State>& x = controller_.working_states();
+    const std::vector<VecU>& u = controller_.working_inputs();
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      mirror_x_[k] = x[k];
+      if (k == 0) continue;
+      for (const int axis : {4, 6}) {
+        mirror_x_[k][axis] = 2.0 * x[0][axis] - x[k][axis];
+        mirror_x_[k][kNumAxes + axis] = -x[k][kNumAxes + axis];
+      }
+    }
+    for (std::size_t k = 0; k < u.size(); ++k) {
+      mirror_u_[k] = u[k];
+      for (const int axis : {4, 6}) mirror_u_[k][axis] = -u[k][axis];
+    }
+    alternative_.SetWorkingTrajectory(mirror_x_, mirror_u_);  // same sizes: no allocation
+    alternative_restart_pending_ = false;
+    samples_since_check_ = 0;
+    ++alternative_restarts_;
+  }
+  if (alternative_.tracking_mode() != TrackingMode::kOutput) alternative_.SetTrackingMode(TrackingMode::kOutput);
+  alternative_.SetCommandState(controller_.command_state());
+  alternative_.Prepare(kalman_.state(), preview);
+  alternative_prepared_ = true;
+  const double j_plan = controller_.PlanObjective(preview);
+  const double j_alternative = alternative_.PlanObjective(preview);
+  if (std::isfinite(j_alternative) && j_alternative < (1.0 - a.margin) * j_plan) {
+    controller_.SwapPlanWith(alternative_);
+    ++alternative_swaps_;
     return;
   }
-  controller_.Prepare();
+  if (++samples_since_check_ < a.check_interval) return;
+  samples_since_check_ = 0;
+  double distance = 0.0;
+  const std::vector<State>& x = controller_.working_states();
+  const std::vector<State>& xa = alternative_.working_states();
+  for (std::size_t k = 0; k < x.size(); ++k) distance = std::max(distance, std::abs(xa[k][4] - x[k][4]));
+  if (distance < a.distinct_wrist || !(j_alternative < a.useless_ratio * j_plan)) {
+    alternative_restart_pending_ = true;
+  }
+}
+
+template <typename Model>
+void ControlCycle<Model>::StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview) {
+  // The second plan takes its prepared step from the same estimate; its command is not sent.
+  const State x0 = Model::FromAxisState(x_axes, alternative_.working_states()[0]);
+  alternative_.SetCommandState(controller_.command_state());
+  if (alternative_.InputsAreFinite(x0, preview)) {
+    alternative_.Feedback(x0, preview);
+  } else {
+    alternative_restart_pending_ = true;
+  }
 }
 
 template <typename Model>
@@ -185,7 +296,16 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
     const TrackingMode mode = supervisor_.state() == SupervisorState::kCueing ? TrackingMode::kOutput
                                                                              : TrackingMode::kState;
     if (controller_.tracking_mode() != mode) controller_.SetTrackingMode(mode);
+    const VecX x_command_before = controller_.command_state();
     out.command = controller_.Feedback(x0, *preview);
+    if (alternative_prepared_ && mode == TrackingMode::kOutput) {
+      // From the commanded state the plan's feedback started from.
+      const VecX x_command_after = controller_.command_state();
+      controller_.SetCommandState(x_command_before);
+      StepAlternative(kalman_.state(), *preview);
+      controller_.SetCommandState(x_command_after);
+    }
+    alternative_prepared_ = false;
     const RtiStepStats& last = controller_.last_step();
     out.qp_ran = true;
     const bool accepted = last.status == RtiStatus::kOk;
@@ -233,6 +353,9 @@ bool ControlCycle<Model>::Reset(double time) {
   x0.template head<kNx>() = controller_.command_state();
   x0.template segment<kNumAxes>(kNumAxes).setZero();
   controller_.Reset(x0);
+  alternative_.Reset(x0);
+  alternative_prepared_ = false;
+  alternative_restart_pending_ = true;
   return true;
 }
 

@@ -30,7 +30,25 @@
 
 namespace cms {
 
+// Two plans (docs/online.md, "Two plans"). The robot reaches one cabin rotation by turning the wrist
+// (axes 4-6) one way or the mirror way, and the RTI plan follows the way it started on, which its horizon
+// may misjudge. With `enabled`, a second RTI plan is kept, started on the plan's mirror way (axes 4 and 6
+// reflected about their present positions), prepared every cycle for the same predicted state and
+// reference; when its objective of eq. (11) is lower than the plan's by more than `margin` (a fraction)
+// the two are exchanged, and the next command comes from it. Every `check_interval` samples the second
+// plan is started again on the mirror way if it no longer is another way (axis 4 nowhere on the horizon
+// `distinct_wrist` [rad] from the plan's) or costs more than `useless_ratio` times the plan. Cueing only,
+// with the advanced step (rti.advanced_step = 1); it doubles the preparation's work.
+struct AlternativePlanOptions {
+  bool enabled = false;
+  double margin = 0.02;
+  int check_interval = 21;
+  double distinct_wrist = 0.2;
+  double useless_ratio = 3.0;
+};
+
 struct ControlCycleOptions {
+  AlternativePlanOptions alternative;
   RtiOptions rti;
   KalmanOptions kalman;
   MeasurementGuardOptions guard;
@@ -58,7 +76,9 @@ struct ControlCycleOptions {
 // rti.command_resolution (8), rti.advanced_step (0: FeedbackPhase::kQp, 1: kPredictor),
 // rti.max_sqp_iterations, rti.preparation_budget (s), rti.injected_iteration_delay (s, tests: a slow machine),
 // rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
-// qp_dump.min_interval, qp_dump.max_files. Throws ConfigError naming the key.
+// qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.margin
+// ([0, 1)), alternative_plan.check_interval (samples), alternative_plan.distinct_wrist (rad),
+// alternative_plan.useless_ratio (> 1). Throws ConfigError naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
 
 struct CycleInput {
@@ -113,8 +133,15 @@ class ControlCycle {
   // Writes the kept failed QP, if any; returns its path, or "" if none was pending. Allocates.
   std::string WritePendingQpDump();
 
+  // The controller whose plan the commands follow (with two plans, the better one: the plans are
+  // exchanged between it and alternative(), the controller stays).
   Controller& controller() { return controller_; }
   const Controller& controller() const { return controller_; }
+  const Controller& alternative() const { return alternative_; }
+  long alternative_swaps() const { return alternative_swaps_; }      // plans exchanged
+  long alternative_restarts() const { return alternative_restarts_; }  // second plan started on the mirror way
+  // The wall time of the last Prepare() (both plans with two plans) [s].
+  double last_preparation_time_s() const { return last_preparation_s_; }
   const Supervisor& supervisor() const { return supervisor_; }
   Supervisor& mutable_supervisor() { return supervisor_; }
   const MeasurementGuard& guard() const { return guard_; }
@@ -125,10 +152,22 @@ class ControlCycle {
 
  private:
   bool CommandAtNeutral() const;
+  // Two plans: the second plan's preparation and the comparison (Prepare), its step (Step).
+  void PrepareAlternative(const std::vector<VecY>& preview);
+  void StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview);
 
   CmsParameters params_;
   ControlCycleOptions options_;
   Controller controller_;
+  Controller alternative_;  // two plans: the second one
+  std::vector<State> mirror_x_;  // the plan on the mirror way, before it becomes the second plan
+  std::vector<VecU> mirror_u_;
+  bool alternative_prepared_ = false;       // prepared in this cycle's Prepare(): Step() steps it
+  bool alternative_restart_pending_ = true;  // start it on the mirror way at the next Prepare()
+  int samples_since_check_ = 0;
+  long alternative_swaps_ = 0;
+  long alternative_restarts_ = 0;
+  double last_preparation_s_ = 0.0;
   AxisKalmanFilter kalman_;
   MeasurementGuard guard_;
   Supervisor supervisor_;

@@ -538,6 +538,59 @@ RtiCommand RtiController<Model>::Apply(bool accepted, const State& x0_estimate, 
   return command;
 }
 
+template <typename Model>
+void RtiController<Model>::SwapPlanWith(RtiController& other) {
+  using std::swap;
+  swap(x_bar_, other.x_bar_);
+  swap(u_bar_, other.u_bar_);
+  swap(gain_x_, other.gain_x_);
+  swap(gain_u_, other.gain_u_);
+  swap(q_base_, other.q_base_);
+  swap(r_base_, other.r_base_);
+  swap(qp_, other.qp_);
+  swap(solution_, other.solution_);
+  solver_.Swap(other.solver_);
+  swap(prepared_, other.prepared_);
+  swap(needs_shift_, other.needs_shift_);
+  swap(duals_valid_, other.duals_valid_);
+  swap(predicted_, other.predicted_);
+  swap(predicted_accepted_, other.predicted_accepted_);
+  swap(predictor_usable_, other.predictor_usable_);
+  swap(x0_predicted_, other.x0_predicted_);
+  swap(predicted_reference_, other.predicted_reference_);
+  swap(near_lower_, other.near_lower_);
+  swap(near_upper_, other.near_upper_);
+}
+
+template <typename Model>
+double RtiController<Model>::PlanObjective(const std::vector<VecY>& reference) const {
+  const bool step = prepared_ && predicted_ && predicted_accepted_;
+  const double horizon_samples = params_.stage_offset(N_);
+  const VecY wy2 = w_y_.cwiseAbs2();
+  VecX wx2;
+  wx2 << w_q_.cwiseAbs2(), w_v_.cwiseAbs2();
+  const VecU wu2 = params_.w_u.cwiseAbs2();
+  double objective = 0.0;
+  for (int k = 0; k < N_; ++k) {
+    State x = x_bar_[k];
+    VecU u = u_bar_[k];
+    if (step) {
+      x += solution_.x[k];
+      u += solution_.u[k];
+    }
+    const VecY e = model_.Output(x, u) - reference[k];
+    const VecX dx = x.template head<kNx>() - x_reference_[k];
+    objective += params_.steps_of_stage(k) / horizon_samples *
+                 (e.cwiseAbs2().dot(wy2) + dx.cwiseAbs2().dot(wx2) + u.cwiseAbs2().dot(wu2));
+  }
+  VecX wxN2;
+  wxN2 << params_.w_q_terminal.cwiseAbs2(), params_.w_v_terminal.cwiseAbs2();
+  State x = x_bar_[N_];
+  if (step) x += solution_.x[N_];
+  const VecX dx = x.template head<kNx>() - x_reference_[N_];
+  return objective + dx.cwiseAbs2().dot(wxN2);  // l_N (eq. 13)
+}
+
 template class RtiController<PlainStageModel>;
 template class RtiController<AugmentedStageModel>;
 

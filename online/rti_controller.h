@@ -196,6 +196,17 @@ class RtiController {
   // Tests: every Gauss-Newton iteration of the preparation takes at least this long (a slow machine).
   void InjectIterationDelay(double seconds) { iteration_delay_s_ = seconds; }
 
+  // Two plans (docs/online.md, "Two plans"). The plan and all that was prepared for it (working
+  // trajectory, QP, its solution, the solver's factorisation, the prediction) exchanged with `other`'s;
+  // the commanded state, the tracking mode, the weights, the state reference and the statistics stay.
+  // Both must have the same parameters. Allocation-free.
+  void SwapPlanWith(RtiController& other);
+  // The objective of eq. (11) of the plan the next Feedback() starts from (the working trajectory plus
+  // the step of the QP solved in Prepare(), if one was accepted there) for `reference` (y_hat at the
+  // N + 1 stage times), with the present tracking mode's weights, without the Levenberg-Marquardt
+  // term: (1/N) sum_k l_k + l_N, each stage weighted by its length as in Prepare(). Allocation-free.
+  double PlanObjective(const std::vector<VecY>& reference) const;
+
   // Moves the working trajectory on by t_s (see the top of this file). Prepare() calls it after every
   // Feedback(); call it directly only to skip a step. Allocation-free.
   void ShiftWorkingTrajectory();

@@ -267,6 +267,54 @@ class RiccatiIpmSolver {
   }
   const SolverOptions& options() const { return options_; }
   int horizon() const { return N_; }
+  // Exchanges everything but the horizon with `other` (its options, summary, iterate and
+  // factorisation): two plans of one controller exchange their solvers with their plans
+  // (docs/online.md, "Two plans"). Allocation-free; throws std::invalid_argument if the horizons differ.
+  void Swap(RiccatiIpmSolver& other) {
+    if (other.N_ != N_) throw std::invalid_argument("RiccatiIpmSolver::Swap: horizon mismatch");
+    using std::swap;
+    swap(options_, other.options_);
+    swap(summary_, other.summary_);
+    swap(fixed0_, other.fixed0_);
+    swap(x0_all_fixed_, other.x0_all_fixed_);
+    swap(num_bounds_, other.num_bounds_);
+    swap(axis_, other.axis_);
+    swap(xb_, other.xb_);
+    swap(ub_, other.ub_);
+    swap(x_, other.x_);
+    swap(rx_, other.rx_);
+    swap(gx_, other.gx_);
+    swap(dx_, other.dx_);
+    swap(pi_, other.pi_);
+    swap(dpi_, other.dpi_);
+    swap(e_, other.e_);
+    swap(u_, other.u_);
+    swap(ru_, other.ru_);
+    swap(gu_, other.gu_);
+    swap(du_, other.du_);
+    swap(cx_, other.cx_);
+    swap(cpi_, other.cpi_);
+    swap(cu_, other.cu_);
+    swap(res_stat_, other.res_stat_);
+    swap(res_eq_, other.res_eq_);
+    swap(res_ineq_, other.res_ineq_);
+    swap(mu_, other.mu_);
+    swap(P_, other.P_);
+    swap(p_, other.p_);
+    swap(Pe_, other.Pe_);
+    swap(pe_valid_, other.pe_valid_);
+    swap(factorized_, other.factorized_);
+    swap(LsT_, other.LsT_);
+    swap(w_, other.w_);
+    swap(Linv_, other.Linv_);
+    swap(P0_, other.P0_);
+    swap(llt0_, other.llt0_);
+    swap(ST_, other.ST_);
+    swap(Aw_, other.Aw_);
+    swap(Bw_, other.Bw_);
+    swap(AwT_, other.AwT_);
+    swap(BwT_, other.BwT_);
+  }
   const SolverSummary& summary() const { return summary_; }
 
   // Solves qp. *solution is the warm start (read if options().warm_start != kCold) and receives the

@@ -151,6 +151,11 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("qp_dump.directory", c.qp_dump_directory, e.qp_dump_directory, &d);
   Compare("qp_dump.min_interval", c.qp_dump_min_interval_s, e.qp_dump_min_interval_s, &d);
   Compare("qp_dump.max_files", c.qp_dump_max_files, e.qp_dump_max_files, &d);
+  Compare("alternative_plan.enabled", c.alternative.enabled, e.alternative.enabled, &d);
+  Compare("alternative_plan.margin", c.alternative.margin, e.alternative.margin, &d);
+  Compare("alternative_plan.check_interval", c.alternative.check_interval, e.alternative.check_interval, &d);
+  Compare("alternative_plan.distinct_wrist", c.alternative.distinct_wrist, e.alternative.distinct_wrist, &d);
+  Compare("alternative_plan.useless_ratio", c.alternative.useless_ratio, e.alternative.useless_ratio, &d);
 
   Compare("plant.kind", a.plant.kind, b.plant.kind, &d);
   Compare("plant.imu_force_noise", a.plant.imu_force_noise, b.plant.imu_force_noise, &d);

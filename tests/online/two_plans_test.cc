@@ -1,0 +1,241 @@
+// Two plans (docs/online.md, "Two plans"): the exchange of plans between two RTI controllers, the plan's
+// objective of eq. (11), the control cycle's second plan on the wrist's mirror way (allocation-free,
+// its keys), and what it does on a lateral doublet whose long-horizon plan turns the wrist the worse way.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/kinematics.h"
+#include "online/qp/riccati_ipm_solver.h"
+#include "io/synthetic.h"
+#include "online/closed_loop.h"
+#include "online/control_cycle.h"
+#include "online/plant.h"
+#include "online/rti_controller.h"
+#include "online/stage_cost.h"
+#include "tests/common/allocation_counter.h"
+
+namespace cms {
+namespace {
+
+constexpr double kLimitTolerance = 1e-9;  // the plant's largest excursion beyond Table II
+constexpr double kObjectiveTolerance = 1e-12;  // relative, of two sums of the same terms
+
+// A plan of the plain model: seeded random inputs at 20 % of u_max from x_neut, simulated stage by stage.
+void RandomPlan(const CmsParameters& p, unsigned seed, std::vector<VecX>* x, std::vector<VecU>* u) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const PlainStageModel model(p, p.stage_steps);
+  x->assign(p.horizon + 1, p.x_neutral());
+  u->assign(p.horizon, VecU::Zero());
+  for (int k = 0; k < p.horizon; ++k) {
+    for (int a = 0; a < kNumAxes; ++a) (*u)[k][a] = 0.2 * p.limits.u_max[a] * unit(rng);
+    VecX next = (*x)[k];
+    for (int j = 0; j < p.steps_of_stage(k); ++j) next = model.StepOneSample(next, (*u)[k]);
+    (*x)[k + 1] = next;
+  }
+}
+
+TEST(TwoPlans, PlanObjectiveIsEq11OfTheWorkingTrajectory) {
+  const CmsParameters p = DefaultParameters();
+  RtiController<PlainStageModel> c(p);
+  c.Reset(p.x_neutral());
+  std::vector<VecX> x;
+  std::vector<VecU> u;
+  RandomPlan(p, 7, &x, &u);
+  c.SetWorkingTrajectory(x, u);
+  std::vector<VecY> reference(p.horizon + 1);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  for (auto& y : reference) {
+    y << p.rest_specific_force(), Vec3::Zero();
+    for (int i = 0; i < kNy; ++i) y[i] += noise(rng);
+  }
+  // eq. (11)-(13) written out: stages weighted by their share of the horizon, then l_N.
+  double expected = 0.0;
+  const double horizon_samples = p.stage_offset(p.horizon);
+  for (int k = 0; k < p.horizon; ++k) {
+    const VecY e = InertialOutput(p, x[k], u[k]) - reference[k];
+    const VecX dx = x[k] - p.x_neutral();
+    double l = 0.0;
+    for (int i = 0; i < kNy; ++i) l += std::pow(p.w_y[i] * e[i], 2);
+    for (int a = 0; a < kNumAxes; ++a) {
+      l += std::pow(p.w_q[a] * dx[a], 2) + std::pow(p.w_v[a] * dx[kNumAxes + a], 2) + std::pow(p.w_u[a] * u[k][a], 2);
+    }
+    expected += p.steps_of_stage(k) / horizon_samples * l;
+  }
+  const VecX dxN = x[p.horizon] - p.x_neutral();
+  for (int a = 0; a < kNumAxes; ++a) {
+    expected += std::pow(p.w_q_terminal[a] * dxN[a], 2) + std::pow(p.w_v_terminal[a] * dxN[kNumAxes + a], 2);
+  }
+  EXPECT_NEAR(c.PlanObjective(reference), expected, kObjectiveTolerance * expected);
+}
+
+TEST(TwoPlans, SwapPlanWithExchangesThePlansAndKeepsEachCommandState) {
+  const CmsParameters p = DefaultParameters();
+  RtiController<PlainStageModel> a(p), b(p);
+  std::vector<VecX> xa, xb;
+  std::vector<VecU> ua, ub;
+  RandomPlan(p, 1, &xa, &ua);
+  RandomPlan(p, 2, &xb, &ub);
+  a.Reset(p.x_neutral());
+  b.Reset(p.x_neutral());
+  a.SetWorkingTrajectory(xa, ua);
+  b.SetWorkingTrajectory(xb, ub);
+  VecX command_a = p.x_neutral(), command_b = p.x_neutral();
+  command_a[0] += 0.01;
+  command_b[0] -= 0.01;
+  a.SetCommandState(command_a);
+  b.SetCommandState(command_b);
+  std::vector<VecY> reference(p.horizon + 1, VecY::Zero());
+  const double ja = a.PlanObjective(reference), jb = b.PlanObjective(reference);
+  ASSERT_NE(ja, jb);
+  a.SwapPlanWith(b);
+  EXPECT_EQ(a.working_states()[p.horizon], xb[p.horizon]);
+  EXPECT_EQ(b.working_inputs()[3], ua[3]);
+  EXPECT_EQ(a.command_state(), command_a);
+  EXPECT_EQ(b.command_state(), command_b);
+  EXPECT_DOUBLE_EQ(a.PlanObjective(reference), jb);
+  EXPECT_DOUBLE_EQ(b.PlanObjective(reference), ja);
+  // The solvers go with the plans; a solver of another horizon cannot.
+  qp::RiccatiIpmSolver<16, 8> s20(20), s30(30);
+  EXPECT_THROW(s20.Swap(s30), std::invalid_argument);
+}
+
+TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
+  ControlCycleOptions o;
+  ConfigFile config = ConfigFile::Parse(
+      "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
+      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\n",
+      "test");
+  ApplyControlCycleConfig(config, &o);
+  config.CheckAllUsed();
+  EXPECT_TRUE(o.alternative.enabled);
+  EXPECT_DOUBLE_EQ(o.alternative.margin, 0.05);
+  EXPECT_EQ(o.alternative.check_interval, 10);
+  EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
+  EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
+  std::string why;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.margin = 1",
+                                "alternative_plan.check_interval = 0", "alternative_plan.distinct_wrist = 0",
+                                "alternative_plan.useless_ratio = 1"}) {
+    ControlCycleOptions other;
+    ConfigFile c = ConfigFile::Parse(bad + "\n", "test");
+    try {
+      ApplyControlCycleConfig(c, &other);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.substr(0, bad.find(' '))), std::string::npos) << e.what();
+    }
+  }
+  // It needs the advanced step: the paper's RTI has no prepared QP to compare.
+  o.rti.feedback_phase = FeedbackPhase::kQp;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("advanced step"), std::string::npos) << why;
+}
+
+template <typename Model>
+void ExpectTwoPlanCycleNeverAllocates() {
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
+  ControlCycleOptions options;
+  options.alternative.enabled = true;
+  options.alternative.check_interval = 2;  // restarts on the mirror way within the guarded steps
+  ControlCycle<Model> cycle(p, options, p.x_neutral());
+  PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+  VecY rest;
+  rest << p.rest_specific_force(), Vec3::Zero();
+  std::vector<VecY> preview(p.horizon + 1, rest);
+  CycleInput in;
+  in.preview = &preview;
+  const auto step = [&](int i) {
+    // A yaw and lateral cue that moves the wrist, changing along the run.
+    for (int k = 0; k <= p.horizon; ++k) {
+      preview[k] = rest;
+      preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
+      preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
+    }
+    cycle.Prepare(&preview);
+    const PlantMeasurement m = plant.Measure();
+    in.time = i * p.sample_time;
+    in.q_measured = m.q;
+    in.v_measured_axes_0_7 = m.v_axes_0_7;
+    const CycleOutput out = cycle.Step(in);
+    plant.Step(out.command.increment);
+  };
+  for (int i = 0; i < 5; ++i) step(i);  // warm up
+  const long restarts_before = cycle.alternative_restarts();
+  testing::AllocationGuard guard;
+  for (int i = 5; i < 300; ++i) step(i);
+  EXPECT_EQ(guard.allocations(), 0) << guard.Report();
+  // The second plan's paths ran under the guard.
+  EXPECT_GT(cycle.alternative_restarts(), restarts_before);
+  // The exchange itself (rare on this cue), between prepared controllers, and their steps after it.
+  RtiController<Model> a(p, options.rti), b(p, options.rti);
+  typename Model::State x0 = Model::State::Zero();
+  x0.template head<kNx>() = p.x_neutral();
+  a.Reset(x0);
+  b.Reset(x0);
+  testing::AllocationGuard swap_guard;
+  for (int i = 0; i < 20; ++i) {
+    a.Prepare(p.x_neutral(), preview);
+    b.Prepare(p.x_neutral(), preview);
+    a.SwapPlanWith(b);
+    a.Feedback(x0, preview);
+    b.Feedback(x0, preview);
+  }
+  EXPECT_EQ(swap_guard.allocations(), 0) << swap_guard.Report();
+  EXPECT_GT(cycle.last_preparation_time_s(), 0.0);
+}
+
+TEST(TwoPlans, PrepareAndStepNeverAllocateSm) { ExpectTwoPlanCycleNeverAllocates<PlainStageModel>(); }
+TEST(TwoPlans, PrepareAndStepNeverAllocateAm) { ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(); }
+
+// The paper battery's lateral doublet of 2 m/s^2, 3 s, with an 8.64 s horizon (the default grid and 60
+// coarse stages): one plan turns the wrist the way that cms_offline's start also finds, and tracks
+// about three times worse than the other way (docs/gap.md, "Two plans": gap 3.00 against 1.06). The
+// second plan finds the other way. SM on the ideal plant, no IMU noise (the felt error).
+TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWrist) {
+  CmsParameters p = DefaultParameters();
+  p.coarse_stages = 60;
+  p.horizon = p.fine_stages + 56 + p.coarse_stages;
+  Recording reference;
+  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
+    if (entry.file_name == "f_y_doublet_A2_D3.h5") reference = MakeSyntheticSignal(entry.options);
+  }
+  ASSERT_GT(reference.size(), 0) << "no f_y_doublet_A2_D3 in the battery";
+  const auto felt = [&](bool two_plans, ClosedLoopSummary* summary, Trajectory* run) {
+    ClosedLoopOptions options;
+    options.cycle.alternative.enabled = two_plans;
+    options.plant.kind = PlantKind::kIdeal;
+    options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
+    *run = RunClosedLoop(p, reference, options, summary);
+    return MeanOutputCost(p, *run, OutputSource::kMeasured);
+  };
+  ClosedLoopSummary one_summary, two_summary;
+  Trajectory one_run, two_run;
+  const double one = felt(false, &one_summary, &one_run);
+  const double two = felt(true, &two_summary, &two_run);
+  std::printf("felt error: one plan %.4g, two plans %.4g (%g exchanges, %g restarts)\n", one, two,
+              two_run.numeric_attributes.at("alternative_swaps"), two_run.numeric_attributes.at("alternative_restarts"));
+  // Measured 0.0830 against 0.0292: bound at half.
+  EXPECT_LT(two, 0.5 * one);
+  EXPECT_GT(two_run.numeric_attributes.at("alternative_swaps"), 0.0);
+  for (const ClosedLoopSummary* s : {&one_summary, &two_summary}) {
+    EXPECT_LE(s->max_limit_violation, kLimitTolerance);
+    EXPECT_EQ(s->rti.fallbacks, 0);
+    EXPECT_EQ(s->final_state, SupervisorState::kCueing);
+  }
+}
+
+}  // namespace
+}  // namespace cms
