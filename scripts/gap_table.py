@@ -2,10 +2,13 @@
 """Markdown table of cms_gap_study results: one row per reference and controller/plant pair, one gap column
 per (file, variant), and a last line counting the rows within --bound.
 
-    /usr/bin/python3 scripts/gap_table.py [--bound=1.10] A.csv [B.csv ...]
+    /usr/bin/python3 scripts/gap_table.py [--bound=1.10] [--summary] A.csv [B.csv ...]
 
-Each file's label is its name without .csv; with several variants in a file, LABEL:VARIANT.
+Each file's label is its name without .csv; with several variants in a file, LABEL:VARIANT. --summary
+prints instead one row per column: the rows within 1.05, 1.10 and 1.20, the worst gap, the geometric
+mean, the largest step p99 and the horizon.
 """
+import math
 import argparse
 import csv
 import os
@@ -15,9 +18,10 @@ import sys
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--bound", type=float, default=1.10, help="gap bound counted in the last line")
+    parser.add_argument("--summary", action="store_true", help="one row per column instead of per reference")
     parser.add_argument("files", nargs="+", help="cms_gap_study CSV files")
     args = parser.parse_args()
-    columns, rows, order = [], {}, []
+    columns, rows, order, p99, horizon = [], {}, [], {}, {}
     for path in args.files:
         label = os.path.splitext(os.path.basename(path))[0]
         try:
@@ -37,6 +41,19 @@ def main():
                 rows[key] = {}
                 order.append(key)
             rows[key][column] = float(r["gap"])
+            p99[column] = max(p99.get(column, 0.0), float(r["step_p99_ms"]))
+            horizon[column] = r["horizon_s"]
+    if args.summary:
+        print("| column | horizon [s] | within 1.05 | within 1.10 | within 1.20 | worst | geometric mean | step p99 max [ms] |")
+        print("|---|---|---|---|---|---|---|---|")
+        for c in columns:
+            gaps = [rows[k][c] for k in order if c in rows[k]]
+            n = len(gaps)
+            counts = [sum(g <= b for g in gaps) for b in (1.05, 1.10, 1.20)]
+            mean = math.exp(sum(math.log(g) for g in gaps) / n)
+            print(f"| {c} | {horizon[c]} | " + " | ".join(f"{k} of {n}" for k in counts) +
+                  f" | {max(gaps):.3f} | {mean:.4f} | {p99[c]:.2f} |")
+        return
     print("| reference | pair | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
     within = {c: 0 for c in columns}

@@ -55,6 +55,9 @@ DEFINE_string(runs_dir, "",
 DEFINE_bool(yardstick_restart, false,
             "also solve each 12 ms optimum from the first variant's closed-loop run (padded at rest over the "
             "hold) and keep the solution with the lower objective of eq. (11) (docs/gap.md, \"Local optima\")");
+DEFINE_string(restart_variant, "",
+              "with --yardstick_restart: the variant whose run the second start comes from (default: the first "
+              "variant; the custom variant comes before --variants); it runs first on every reference");
 DEFINE_bool(list, false, "print the variants and their config keys, then exit");
 DEFINE_string(custom, "", "one more variant, custom, of preset default: config keys separated by ';'");
 DEFINE_double(end_hold, 10.0,
@@ -279,6 +282,14 @@ int Run() {
       }
       if (!found) throw InputError("--variants: unknown variant '" + name + "' (see --list)");
     }
+  }
+  if (!FLAGS_restart_variant.empty()) {
+    const auto it = std::find_if(variants.begin(), variants.end(),
+                                 [](const Variant& v) { return v.name == FLAGS_restart_variant; });
+    if (it == variants.end()) {
+      throw InputError("--restart_variant=" + FLAGS_restart_variant + ": not among the variants of this run");
+    }
+    std::rotate(variants.begin(), it, it + 1);  // the yardstick is made at the first variant's run
   }
   std::vector<std::pair<ControllerModel, PlantKind>> pairs;
   for (const std::string& pair : Split(FLAGS_pairs)) {

@@ -94,5 +94,20 @@ TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondO
   EXPECT_NE(out.find("objective"), std::string::npos) << out;
 }
 
+TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
+  std::string out;
+  const std::string common = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false "
+                             "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart "
+                             "--custom='levenberg_marquardt = 0.1' ";
+  ASSERT_EQ(RunTool("cms_gap_study", common + "--restart_variant=default", &out), 0) << out;
+  struct stat st;
+  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_default.h5").c_str(), &st), 0) << out;
+  EXPECT_NE(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
+  EXPECT_EQ(ReadCsv(dir_ + "/study.csv").size(), 2u) << out;
+  std::string bad;
+  EXPECT_EQ(RunTool("cms_gap_study", common + "--restart_variant=paper", &bad), 2) << bad;
+  EXPECT_NE(bad.find("--restart_variant=paper: not among the variants of this run"), std::string::npos) << bad;
+}
+
 }  // namespace
 }  // namespace cms
