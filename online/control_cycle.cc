@@ -237,7 +237,9 @@ void ControlCycle<Model>::PrepareAlternative(const std::vector<VecY>& preview) {
   alternative_prepared_ = true;
   const double j_plan = controller_.PlanObjective(preview);
   const double j_alternative = alternative_.PlanObjective(preview);
-  if (std::isfinite(j_alternative) && j_alternative < (1.0 - a.margin) * j_plan) {
+  // Only a plan whose prepared QP was accepted is taken (the feedback would otherwise fall back).
+  if (alternative_.prepared_step_accepted() && std::isfinite(j_alternative) &&
+      j_alternative < (1.0 - a.margin) * j_plan) {
     controller_.SwapPlanWith(alternative_);
     ++alternative_swaps_;
     return;
@@ -254,10 +256,12 @@ void ControlCycle<Model>::PrepareAlternative(const std::vector<VecY>& preview) {
 }
 
 template <typename Model>
-void ControlCycle<Model>::StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview) {
-  // The second plan takes its prepared step from the same estimate; its command is not sent.
+void ControlCycle<Model>::StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview,
+                                          const VecX& x_command) {
+  // The second plan takes its prepared step from the same estimate and the same commanded state as the
+  // plan's feedback; its command is not sent.
   const State x0 = Model::FromAxisState(x_axes, alternative_.working_states()[0]);
-  alternative_.SetCommandState(controller_.command_state());
+  alternative_.SetCommandState(x_command);
   if (alternative_.InputsAreFinite(x0, preview)) {
     alternative_.Feedback(x0, preview);
   } else {
@@ -299,11 +303,7 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
     const VecX x_command_before = controller_.command_state();
     out.command = controller_.Feedback(x0, *preview);
     if (alternative_prepared_ && mode == TrackingMode::kOutput) {
-      // From the commanded state the plan's feedback started from.
-      const VecX x_command_after = controller_.command_state();
-      controller_.SetCommandState(x_command_before);
-      StepAlternative(kalman_.state(), *preview);
-      controller_.SetCommandState(x_command_after);
+      StepAlternative(kalman_.state(), *preview, x_command_before);
     }
     alternative_prepared_ = false;
     const RtiStepStats& last = controller_.last_step();

@@ -154,7 +154,7 @@ class ControlCycle {
   bool CommandAtNeutral() const;
   // Two plans: the second plan's preparation and the comparison (Prepare), its step (Step).
   void PrepareAlternative(const std::vector<VecY>& preview);
-  void StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview);
+  void StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview, const VecX& x_command);
 
   CmsParameters params_;
   ControlCycleOptions options_;

@@ -560,6 +560,11 @@ void RtiController<Model>::SwapPlanWith(RtiController& other) {
   swap(predicted_reference_, other.predicted_reference_);
   swap(near_lower_, other.near_lower_);
   swap(near_upper_, other.near_upper_);
+  // What describes the prepared QP.
+  swap(last_.qp_status, other.last_.qp_status);
+  swap(last_.qp_iterations, other.last_.qp_iterations);
+  swap(last_.qp_objective, other.last_.qp_objective);
+  swap(last_.sqp_iterations, other.last_.sqp_iterations);
 }
 
 template <typename Model>

@@ -198,9 +198,12 @@ class RtiController {
 
   // Two plans (docs/online.md, "Two plans"). The plan and all that was prepared for it (working
   // trajectory, QP, its solution, the solver's factorisation, the prediction) exchanged with `other`'s;
-  // the commanded state, the tracking mode, the weights, the state reference and the statistics stay.
+  // the last step's QP figures (status, iterations, objective) go with it; the commanded state, the
+  // tracking mode, the weights, the state reference, the timings and the summary stay.
   // Both must have the same parameters. Allocation-free.
   void SwapPlanWith(RtiController& other);
+  // True if Prepare() solved the QP for a predicted state and accepted it (the advanced step).
+  bool prepared_step_accepted() const { return prepared_ && predicted_ && predicted_accepted_; }
   // The objective of eq. (11) of the plan the next Feedback() starts from (the working trajectory plus
   // the step of the QP solved in Prepare(), if one was accepted there) for `reference` (y_hat at the
   // N + 1 stage times), with the present tracking mode's weights, without the Levenberg-Marquardt

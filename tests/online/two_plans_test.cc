@@ -104,6 +104,20 @@ TEST(TwoPlans, SwapPlanWithExchangesThePlansAndKeepsEachCommandState) {
   EXPECT_EQ(b.command_state(), command_b);
   EXPECT_DOUBLE_EQ(a.PlanObjective(reference), jb);
   EXPECT_DOUBLE_EQ(b.PlanObjective(reference), ja);
+  // A plan is taken only if its prepared QP was accepted: an injected QP failure in the preparation
+  // leaves it unaccepted (the cycle then keeps its own plan), and the QP's status goes with the plan.
+  std::vector<VecY> rest(p.horizon + 1);
+  for (auto& y : rest) y << p.rest_specific_force(), Vec3::Zero();
+  a.Prepare(p.x_neutral(), rest);
+  b.InjectFault(InjectedFault::kQpFailure);
+  b.Prepare(p.x_neutral(), rest);
+  EXPECT_TRUE(a.prepared_step_accepted());
+  EXPECT_FALSE(b.prepared_step_accepted());
+  const qp::SolverStatus status_a = a.last_step().qp_status;
+  a.SwapPlanWith(b);
+  EXPECT_FALSE(a.prepared_step_accepted());
+  EXPECT_TRUE(b.prepared_step_accepted());
+  EXPECT_EQ(b.last_step().qp_status, status_a);
   // The solvers go with the plans; a solver of another horizon cannot.
   qp::RiccatiIpmSolver<16, 8> s20(20), s30(30);
   EXPECT_THROW(s20.Swap(s30), std::invalid_argument);
