@@ -233,6 +233,8 @@ void ControlCycle<Model>::PrepareAlternative(const std::vector<VecY>& preview) {
   }
   if (alternative_.tracking_mode() != TrackingMode::kOutput) alternative_.SetTrackingMode(TrackingMode::kOutput);
   alternative_.SetCommandState(controller_.command_state());
+  // The same state reference (x_neut, or a tracked warm start's states): same sizes, no allocation.
+  alternative_.mutable_state_reference() = controller_.mutable_state_reference();
   alternative_.Prepare(kalman_.state(), preview);
   alternative_prepared_ = true;
   const double j_plan = controller_.PlanObjective(preview);

@@ -229,7 +229,8 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
       if (other.status != ToString(OfflineStatus::kSolved)) other.objective = std::numeric_limits<double>::infinity();
     } else {
       // The run as a warm start: its samples, then at rest where it ended over the hold (the solver
-      // repairs the junction); the same second start as cms_offline --online_start's.
+      // repairs the junction). cms_offline --online_start converts its run the same way, but runs the
+      // controller over the hold too.
       const OfflineSolution warm =
           WarmStartFromRun(p, *restart_run, steps, (static_cast<int>(held.size()) - 1) / steps, model);
       const OfflineSolution s = solve(&warm);
