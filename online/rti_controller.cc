@@ -569,7 +569,7 @@ void RtiController<Model>::SwapPlanWith(RtiController& other) {
 
 template <typename Model>
 double RtiController<Model>::PlanObjective(const std::vector<VecY>& reference) const {
-  const bool step = prepared_ && predicted_ && predicted_accepted_;
+  const bool step = prepared_step_accepted();
   const double horizon_samples = params_.stage_offset(N_);
   const VecY wy2 = w_y_.cwiseAbs2();
   VecX wx2;
