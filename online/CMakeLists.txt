@@ -10,9 +10,11 @@ add_library(cms_online
   measurement_guard.cc
   supervisor.cc
   control_cycle.cc
+  plan_worker.cc
   closed_loop.cc
   presets.cc)
-target_link_libraries(cms_online PUBLIC cms_core cms_qp cms_qp_hdf5 cms_io cms_online_components)
+find_package(Threads REQUIRED)
+target_link_libraries(cms_online PUBLIC cms_core cms_qp cms_qp_hdf5 cms_io cms_online_components Threads::Threads)
 
 add_executable(cms_online_bin cms_online_main.cc)
 set_target_properties(cms_online_bin PROPERTIES OUTPUT_NAME cms_online)

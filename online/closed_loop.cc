@@ -186,6 +186,7 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   if (cycle_options.alternative.enabled) {
     out.numeric_attributes["alternative_swaps"] = static_cast<double>(cycle.alternative_swaps());
     out.numeric_attributes["alternative_restarts"] = static_cast<double>(cycle.alternative_restarts());
+    out.numeric_attributes["alternative_late"] = static_cast<double>(cycle.alternative_late());
   }
   out.numeric_attributes["sample_time"] = params.sample_time;
   out.string_attributes["supervisor_state"] = ToString(sup.state());

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "io/errors.h"
@@ -121,12 +122,14 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
   }
   count("qp_dump.max_files", 0, &options->qp_dump_max_files);
   AlternativePlanOptions& a = options->alternative;
-  const std::string enabled = "alternative_plan.enabled";
-  if (config.Has(enabled)) {
-    const double v = config.TakeScalar(enabled);
-    if (v != 0.0 && v != 1.0) throw ConfigError(config.Where(enabled) + ": key '" + enabled + "' must be 0 or 1");
-    a.enabled = v == 1.0;
-  }
+  const auto flag = [&](const std::string& key, bool* out) {
+    if (!config.Has(key)) return;
+    const double v = config.TakeScalar(key);
+    if (v != 0.0 && v != 1.0) throw ConfigError(config.Where(key) + ": key '" + key + "' must be 0 or 1");
+    *out = v == 1.0;
+  };
+  flag("alternative_plan.enabled", &a.enabled);
+  flag("alternative_plan.parallel", &a.parallel);
   const std::string margin = "alternative_plan.margin";
   if (config.Has(margin)) {
     const double v = config.TakeScalar(margin);
@@ -159,6 +162,11 @@ ControlCycle<Model>::ControlCycle(const CmsParameters& params, const ControlCycl
       failed_solution_(params.horizon) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("ControlCycle: " + why);
+  alternative_preview_.assign(params.horizon + 1, VecY::Zero());
+  alternative_step_preview_.assign(params.horizon + 1, VecY::Zero());
+  if (options_.alternative.enabled && options_.alternative.parallel) {
+    worker_ = std::make_unique<PlanWorker>([this] { RunAlternativeJob(); });
+  }
   VecY rest;
   rest << params.rest_specific_force(), Vec3::Zero();
   rest_preview_.assign(params.horizon + 1, rest);
@@ -173,8 +181,10 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
   controller_.Reset(x0);
   controller_.SetTrackingMode(initial == SupervisorState::kCueing ? TrackingMode::kOutput
                                                                    : TrackingMode::kState);
+  WaitForWorker();
   alternative_.Reset(x0);
   alternative_prepared_ = false;
+  alternative_late_in_flight_ = alternative_step_deferred_ = false;
   alternative_restart_pending_ = true;
   samples_since_check_ = 0;
   kalman_.Reset(x_initial);
@@ -190,55 +200,122 @@ void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
   const TrackingMode mode = cueing ? TrackingMode::kOutput : TrackingMode::kState;
   if (controller_.tracking_mode() != mode) controller_.SetTrackingMode(mode);
   alternative_prepared_ = false;
-  if (!cueing) alternative_restart_pending_ = true;  // cueing starts again from one plan
+  alternative_late_in_flight_ = false;
+  if (!cueing) {
+    alternative_restart_pending_ = true;  // cueing starts again from one plan
+    alternative_step_deferred_ = false;
+  }
   if (!RunsController(supervisor_.state())) {
     last_preparation_s_ = 0.0;
     return;
   }
   if (options_.rti.feedback_phase == FeedbackPhase::kPredictor && (!cueing || preview != nullptr)) {
     // The filter has predicted the next sample at the end of Step(): the QP is solved for it.
+    const bool two_plans = cueing && options_.alternative.enabled && BeginAlternative(*preview);
     controller_.Prepare(kalman_.state(), cueing ? *preview : rest_preview_);
-    if (cueing && options_.alternative.enabled) PrepareAlternative(*preview);
+    if (two_plans) FinishAlternative(*preview, start);
   } else {
     controller_.Prepare();
+    alternative_restart_pending_ = true;  // no prediction: one plan in this cycle
+    alternative_step_deferred_ = false;
   }
   last_preparation_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 template <typename Model>
-void ControlCycle<Model>::PrepareAlternative(const std::vector<VecY>& preview) {
-  const AlternativePlanOptions& a = options_.alternative;
-  if (alternative_restart_pending_) {
-    // The plan (already moved on to this cycle) with the wrist turned the mirror way: axes 4 and 6
-    // reflected about their present positions, their velocities and accelerations negated after the
-    // present state.
-    const std::vector<State>& x = controller_.working_states();
-    const std::vector<VecU>& u = controller_.working_inputs();
-    for (std::size_t k = 0; k < x.size(); ++k) {
-      mirror_x_[k] = x[k];
-      if (k == 0) continue;
+void ControlCycle<Model>::WaitForWorker() {
+  if (worker_) worker_->Wait();
+}
+
+template <typename Model>
+bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
+  const int N = params_.horizon;
+  if ((worker_ && worker_->busy()) || static_cast<int>(preview.size()) < N + 1) {
+    // Still on a job that was late a cycle ago, or no reference for the prediction (the plan's QP is
+    // not solved either): this cycle runs one plan, and the next starts the second one again on the
+    // mirror way (it has missed a step).
+    alternative_restart_pending_ = true;
+    alternative_step_deferred_ = false;
+    return false;
+  }
+  job_step_ = alternative_step_deferred_ && !alternative_restart_pending_;
+  alternative_step_deferred_ = false;
+  job_restart_ = alternative_restart_pending_;
+  if (job_restart_) {
+    // The plan as this cycle's preparation will move it on, with the wrist turned the mirror way: axes
+    // 4 and 6 reflected about their present positions, their velocities and accelerations negated
+    // after the present state.
+    controller_.PlanToPrepare(&mirror_x_, &mirror_u_);  // same sizes: no allocation
+    for (std::size_t k = 1; k < mirror_x_.size(); ++k) {
       for (const int axis : {4, 6}) {
-        mirror_x_[k][axis] = 2.0 * x[0][axis] - x[k][axis];
-        mirror_x_[k][kNumAxes + axis] = -x[k][kNumAxes + axis];
+        mirror_x_[k][axis] = 2.0 * mirror_x_[0][axis] - mirror_x_[k][axis];
+        mirror_x_[k][kNumAxes + axis] = -mirror_x_[k][kNumAxes + axis];
       }
     }
-    for (std::size_t k = 0; k < u.size(); ++k) {
-      mirror_u_[k] = u[k];
-      for (const int axis : {4, 6}) mirror_u_[k][axis] = -u[k][axis];
+    for (VecU& u : mirror_u_) {
+      for (const int axis : {4, 6}) u[axis] = -u[axis];
     }
-    alternative_.SetWorkingTrajectory(mirror_x_, mirror_u_);  // same sizes: no allocation
     alternative_restart_pending_ = false;
     samples_since_check_ = 0;
     ++alternative_restarts_;
   }
   if (alternative_.tracking_mode() != TrackingMode::kOutput) alternative_.SetTrackingMode(TrackingMode::kOutput);
-  alternative_.SetCommandState(controller_.command_state());
   // The same state reference (x_neut, or a tracked warm start's states): same sizes, no allocation.
   alternative_.mutable_state_reference() = controller_.mutable_state_reference();
-  alternative_.Prepare(kalman_.state(), preview);
+  job_command_state_ = controller_.command_state();
+  alternative_x0_ = kalman_.state();
+  std::copy(preview.begin(), preview.begin() + N + 1, alternative_preview_.begin());
+  if (worker_) worker_->Start();
+  return true;
+}
+
+template <typename Model>
+void ControlCycle<Model>::RunAlternativeJob() {
+  // 1. The step of the last cycle (its feedback from that cycle's estimate and commanded state, its
+  //    command not sent); 2. the start on the mirror way; 3. the preparation for this cycle's predicted
+  //    state and reference, and its objective of eq. (11).
+  job_broken_ = false;
+  if (job_step_) {
+    const State x0 = Model::FromAxisState(deferred_x_axes_, alternative_.working_states()[0]);
+    alternative_.SetCommandState(deferred_x_command_);
+    if (alternative_.InputsAreFinite(x0, alternative_step_preview_)) {
+      alternative_.Feedback(x0, alternative_step_preview_);
+    } else {
+      job_broken_ = !job_restart_;
+    }
+  }
+  if (job_restart_) alternative_.SetWorkingTrajectory(mirror_x_, mirror_u_);
+  alternative_.SetCommandState(job_command_state_);
+  if (job_broken_) {
+    job_objective_ = std::numeric_limits<double>::quiet_NaN();
+    return;
+  }
+  alternative_.Prepare(alternative_x0_, alternative_preview_);
+  job_objective_ = alternative_.PlanObjective(alternative_preview_);
+}
+
+template <typename Model>
+void ControlCycle<Model>::FinishAlternative(const std::vector<VecY>& preview,
+                                            std::chrono::steady_clock::time_point start) {
+  const AlternativePlanOptions& a = options_.alternative;
+  if (worker_) {
+    const auto budget = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(options_.rti.preparation_budget_s));
+    if (!worker_->WaitUntil(start + budget)) {
+      ++alternative_late_;
+      alternative_late_in_flight_ = true;  // not compared; Step() keeps what its step needs
+      return;
+    }
+  } else {
+    RunAlternativeJob();
+  }
+  if (job_broken_) {  // its step had inputs that are not finite
+    alternative_restart_pending_ = true;
+    return;
+  }
   alternative_prepared_ = true;
   const double j_plan = controller_.PlanObjective(preview);
-  const double j_alternative = alternative_.PlanObjective(preview);
+  const double j_alternative = job_objective_;
   // Only a plan whose prepared QP was accepted is taken (the feedback would otherwise fall back).
   if (alternative_.prepared_step_accepted() && std::isfinite(j_alternative) &&
       j_alternative < (1.0 - a.margin) * j_plan) {
@@ -253,20 +330,6 @@ void ControlCycle<Model>::PrepareAlternative(const std::vector<VecY>& preview) {
   const std::vector<State>& xa = alternative_.working_states();
   for (std::size_t k = 0; k < x.size(); ++k) distance = std::max(distance, std::abs(xa[k][4] - x[k][4]));
   if (distance < a.distinct_wrist || !(j_alternative < a.useless_ratio * j_plan)) {
-    alternative_restart_pending_ = true;
-  }
-}
-
-template <typename Model>
-void ControlCycle<Model>::StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview,
-                                          const VecX& x_command) {
-  // The second plan takes its prepared step from the same estimate and the same commanded state as the
-  // plan's feedback; its command is not sent.
-  const State x0 = Model::FromAxisState(x_axes, alternative_.working_states()[0]);
-  alternative_.SetCommandState(x_command);
-  if (alternative_.InputsAreFinite(x0, preview)) {
-    alternative_.Feedback(x0, preview);
-  } else {
     alternative_restart_pending_ = true;
   }
 }
@@ -304,10 +367,16 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
     if (controller_.tracking_mode() != mode) controller_.SetTrackingMode(mode);
     const VecX x_command_before = controller_.command_state();
     out.command = controller_.Feedback(x0, *preview);
-    if (alternative_prepared_ && mode == TrackingMode::kOutput) {
-      StepAlternative(kalman_.state(), *preview, x_command_before);
+    if ((alternative_prepared_ || alternative_late_in_flight_) && mode == TrackingMode::kOutput) {
+      // The second plan's step from the same estimate and commanded state as this feedback: taken at
+      // the start of its next preparation (on the worker, with `parallel`).
+      deferred_x_axes_ = kalman_.state();
+      deferred_x_command_ = x_command_before;
+      std::copy(preview->begin(), preview->begin() + params_.horizon + 1, alternative_step_preview_.begin());
+      alternative_step_deferred_ = true;
     }
     alternative_prepared_ = false;
+    alternative_late_in_flight_ = false;
     const RtiStepStats& last = controller_.last_step();
     out.qp_ran = true;
     const bool accepted = last.status == RtiStatus::kOk;
@@ -355,8 +424,10 @@ bool ControlCycle<Model>::Reset(double time) {
   x0.template head<kNx>() = controller_.command_state();
   x0.template segment<kNumAxes>(kNumAxes).setZero();
   controller_.Reset(x0);
+  WaitForWorker();
   alternative_.Reset(x0);
   alternative_prepared_ = false;
+  alternative_late_in_flight_ = alternative_step_deferred_ = false;
   alternative_restart_pending_ = true;
   return true;
 }

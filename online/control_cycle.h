@@ -18,6 +18,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <chrono>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,7 @@
 #include "core/parameters.h"
 #include "online/kalman_filter.h"
 #include "online/measurement_guard.h"
+#include "online/plan_worker.h"
 #include "online/rti_controller.h"
 #include "online/supervisor.h"
 
@@ -39,8 +42,16 @@ namespace cms {
 // plan is started again on the mirror way if it no longer is another way (axis 4 nowhere on the horizon
 // `distinct_wrist` [rad] from the plan's) or costs more than `useless_ratio` times the plan. Cueing only,
 // with the advanced step (rti.advanced_step = 1); it doubles the preparation's work.
+// With `parallel` the second plan is prepared on a worker thread (online/plan_worker.h) while the cycle's
+// thread prepares the plan, and it is compared only if it is ready within rti.preparation_budget_s of
+// the preparation's start. A late one is not used in that cycle (counted in
+// ControlCycle::alternative_late()); it takes the step it missed at the next preparation, and if it is
+// still not done then it is started again on the mirror way. Without `parallel` it is prepared after the plan on the cycle's
+// thread, without a deadline: the same arithmetic (the commands are the same when none is late), and
+// independent of the machine's load, which simulations want.
 struct AlternativePlanOptions {
   bool enabled = false;
+  bool parallel = false;
   double margin = 0.02;
   int check_interval = 21;
   double distinct_wrist = 0.2;
@@ -76,7 +87,8 @@ struct ControlCycleOptions {
 // rti.command_resolution (8), rti.advanced_step (0: FeedbackPhase::kQp, 1: kPredictor),
 // rti.max_sqp_iterations, rti.preparation_budget (s), rti.injected_iteration_delay (s, tests: a slow machine),
 // rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
-// qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.margin
+// qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.parallel
+// (0 or 1), alternative_plan.margin
 // ([0, 1)), alternative_plan.check_interval (samples), alternative_plan.distinct_wrist (rad),
 // alternative_plan.useless_ratio (> 1). Throws ConfigError naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
@@ -110,6 +122,8 @@ class ControlCycle {
   // x_initial: the axis state the robot starts in (the filter's prior and the controller's rest plan).
   // Throws std::invalid_argument on invalid options.
   ControlCycle(const CmsParameters& params, const ControlCycleOptions& options, const VecX& x_initial);
+  ControlCycle(const ControlCycle&) = delete;  // the worker thread of two plans refers to this object
+  ControlCycle& operator=(const ControlCycle&) = delete;
 
   // Starts again at rest in x_initial with the supervisor in `initial` (e.g. once the robot's first
   // pose is known): the controller's plan, the filter, the guard's and the supervisor's counts. Never
@@ -138,8 +152,14 @@ class ControlCycle {
   Controller& controller() { return controller_; }
   const Controller& controller() const { return controller_; }
   const Controller& alternative() const { return alternative_; }
+  // Tests: the second plan, e.g. for InjectIterationDelay(). With `parallel`, touch it only while
+  // plan_worker() is idle (before the first Prepare(), or after a Step() of a cycle that compared it).
+  Controller& mutable_alternative() { return alternative_; }
   long alternative_swaps() const { return alternative_swaps_; }      // plans exchanged
   long alternative_restarts() const { return alternative_restarts_; }  // second plan started on the mirror way
+  long alternative_late() const { return alternative_late_; }  // parallel: not ready within the budget
+  // The worker thread that prepares the second plan (two plans, parallel), or nullptr.
+  PlanWorker* plan_worker() { return worker_.get(); }
   // The wall time of the last Prepare() (both plans with two plans) [s].
   double last_preparation_time_s() const { return last_preparation_s_; }
   const Supervisor& supervisor() const { return supervisor_; }
@@ -152,9 +172,13 @@ class ControlCycle {
 
  private:
   bool CommandAtNeutral() const;
-  // Two plans: the second plan's preparation and the comparison (Prepare), its step (Step).
-  void PrepareAlternative(const std::vector<VecY>& preview);
-  void StepAlternative(const VecX& x_axes, const std::vector<VecY>& preview, const VecX& x_command);
+  // Two plans: the second plan set up for this cycle's preparation and, in parallel, started on the
+  // worker (false if it is not prepared in this cycle), its preparation finished or waited for and the
+  // comparison (Prepare), its step (Step).
+  bool BeginAlternative(const std::vector<VecY>& preview);
+  void RunAlternativeJob();  // everything done to the second plan in a cycle (on the worker with `parallel`)
+  void FinishAlternative(const std::vector<VecY>& preview, std::chrono::steady_clock::time_point start);
+  void WaitForWorker();
 
   CmsParameters params_;
   ControlCycleOptions options_;
@@ -164,9 +188,23 @@ class ControlCycle {
   std::vector<VecU> mirror_u_;
   bool alternative_prepared_ = false;       // prepared in this cycle's Prepare(): Step() steps it
   bool alternative_restart_pending_ = true;  // start it on the mirror way at the next Prepare()
+  bool alternative_late_in_flight_ = false;  // parallel: this cycle's preparation of it was late
+  bool alternative_step_deferred_ = false;   // Step() kept its step for the next preparation:
+  VecX deferred_x_axes_ = VecX::Zero();      // the estimate,
+  VecX deferred_x_command_ = VecX::Zero();   // the commanded state before the feedback,
+  std::vector<VecY> alternative_step_preview_;  // the reference
+  // The job's inputs (set by BeginAlternative, read by RunAlternativeJob) and outputs.
+  bool job_step_ = false;
+  bool job_restart_ = false;
+  VecX job_command_state_ = VecX::Zero();
+  bool job_broken_ = false;
+  double job_objective_ = 0.0;
   int samples_since_check_ = 0;
   long alternative_swaps_ = 0;
   long alternative_restarts_ = 0;
+  long alternative_late_ = 0;
+  VecX alternative_x0_ = VecX::Zero();    // the job's copies of the predicted state
+  std::vector<VecY> alternative_preview_;  // and of the reference (the caller's may change meanwhile)
   double last_preparation_s_ = 0.0;
   AxisKalmanFilter kalman_;
   MeasurementGuard guard_;
@@ -179,6 +217,7 @@ class ControlCycle {
   double last_dump_time_ = -1e300;
   bool dump_pending_ = false;
   int dumps_written_ = 0;
+  std::unique_ptr<PlanWorker> worker_;  // last: destroyed (joined) before what its job uses
 };
 
 using SmControlCycle = ControlCycle<PlainStageModel>;

@@ -1,5 +1,6 @@
 #include "online/rti_controller.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -242,12 +243,29 @@ RtiCommand RtiController<Model>::Brake(const State& x0_estimate) {
 
 template <typename Model>
 void RtiController<Model>::ShiftWorkingTrajectory() {
-  for (int k = 0; k < N_; ++k) x_bar_[k] = model_.StepOneSample(x_bar_[k], u_bar_[k]);
-  x_bar_[N_] = model_.StepOneSample(x_bar_[N_], VecU::Zero());
+  ShiftPlan(&x_bar_, &u_bar_);
+}
+
+template <typename Model>
+void RtiController<Model>::ShiftPlan(std::vector<State>* x, std::vector<VecU>* u) const {
+  std::vector<State>& xs = *x;
+  std::vector<VecU>& us = *u;
+  for (int k = 0; k < N_; ++k) xs[k] = model_.StepOneSample(xs[k], us[k]);
+  xs[N_] = model_.StepOneSample(xs[N_], VecU::Zero());
   for (int k = 0; k + 1 < N_; ++k) {
     const double w_next = 1.0 / params_.steps_of_stage(k);
-    u_bar_[k] = (1.0 - w_next) * u_bar_[k] + w_next * u_bar_[k + 1];
+    us[k] = (1.0 - w_next) * us[k] + w_next * us[k + 1];
   }
+}
+
+template <typename Model>
+void RtiController<Model>::PlanToPrepare(std::vector<State>* x, std::vector<VecU>* u) const {
+  if (static_cast<int>(x->size()) != N_ + 1 || static_cast<int>(u->size()) != N_) {
+    throw std::invalid_argument("RtiController::PlanToPrepare: needs N + 1 states and N inputs");
+  }
+  std::copy(x_bar_.begin(), x_bar_.end(), x->begin());
+  std::copy(u_bar_.begin(), u_bar_.end(), u->begin());
+  if (needs_shift_) ShiftPlan(x, u);
 }
 
 template <typename Model>

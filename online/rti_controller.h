@@ -213,6 +213,10 @@ class RtiController {
   // Moves the working trajectory on by t_s (see the top of this file). Prepare() calls it after every
   // Feedback(); call it directly only to skip a step. Allocation-free.
   void ShiftWorkingTrajectory();
+  // The working trajectory the next Prepare() linearises at: the plan shifted by t_s if a Feedback()
+  // has been applied since the last Prepare(), else the plan as it is. x and u must have N + 1 and N
+  // elements. Allocation-free; the controller is not changed.
+  void PlanToPrepare(std::vector<State>* x, std::vector<VecU>* u) const;
 
   const RtiStepStats& last_step() const { return last_; }
   const RtiSummary& summary() const { return summary_; }
@@ -228,6 +232,8 @@ class RtiController {
  private:
   // The command for the safety-filtered acceleration u_safe from the commanded state; updates it.
   RtiCommand Command(const VecU& u_desired, const State& x0_estimate);
+  // The shift of ShiftWorkingTrajectory() applied to the plan (x, u) in place.
+  void ShiftPlan(std::vector<State>* x, std::vector<VecU>* u) const;
   // Fills the QP's gradients for the reference, embeds x0, warm-starts and solves; returns whether the
   // solution is accepted and finite. Consumes an injected fault.
   bool SolveQp(const State& x0, const std::vector<VecY>& reference);

@@ -38,6 +38,7 @@ DEFINE_string(warm_start, "", "offline solution of the --reference recording to 
 DEFINE_string(preset, "default", "controller setup before --config: default or paper (docs/online.md, \"Presets\")");
 DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle (warns if not permitted)");
 DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
+DEFINE_int32(worker_cpu, 0, "CPU of the second plan's worker thread with --realtime (alternative_plan.parallel = 1)");
 DEFINE_double(connect_timeout, 60.0, "seconds to wait for the robot's first datagram");
 DEFINE_double(robot_timeout, 1.0, "a session ends when the robot has been silent this many seconds");
 DEFINE_double(hold_time, 0.5, "seconds to keep answering once washed out or stopped, before ending");
@@ -92,12 +93,18 @@ int main(int argc, char** argv) {
     options.log_path = FLAGS_log;
     options.realtime = FLAGS_realtime;
     options.cpu = FLAGS_cpu;
+    options.worker_cpu = FLAGS_worker_cpu;
     options.connect_timeout_s = FLAGS_connect_timeout;
     options.robot_timeout_s = FLAGS_robot_timeout;
     options.hold_time_s = FLAGS_hold_time;
     options.progress = cms::cli::ProgressEnabled();  // the runtime's own line, once a second
     if (!(FLAGS_connect_timeout > 0) || !(FLAGS_robot_timeout > 0) || !(FLAGS_hold_time >= 0)) {
       return Fail("--connect_timeout and --robot_timeout must be > 0, --hold_time >= 0");
+    }
+    const cms::AlternativePlanOptions& two_plans = options.cycle.alternative;
+    if (FLAGS_realtime && two_plans.enabled && two_plans.parallel && FLAGS_worker_cpu == FLAGS_cpu) {
+      // Both at SCHED_FIFO on one CPU, the cycle's wait for the second plan would keep it from running.
+      return Fail("--worker_cpu must differ from --cpu with --realtime and alternative_plan.parallel = 1");
     }
     if (!FLAGS_reference.empty()) {
       recording = cms::ReadRecording(FLAGS_reference);

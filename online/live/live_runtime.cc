@@ -124,6 +124,11 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
   summary.feedback_s.reserve(capacity);
   if (options.realtime) {
     summary.realtime_report = EnterRealtime(options);
+    if (PlanWorker* worker = cycle.plan_worker()) {
+      // The second plan's worker at the cycle's priority, on its own CPU.
+      summary.realtime_report += "; second plan's worker: " +
+                                 worker->EnterRealtime(options.realtime_priority, options.worker_cpu);
+    }
     std::fprintf(stderr, "cms_live: realtime: %s\n", summary.realtime_report.c_str());
   }
 

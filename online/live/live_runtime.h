@@ -40,6 +40,7 @@ struct LiveOptions {
   bool realtime = false;          // mlockall, SCHED_FIFO and CPU affinity for the cycle's thread
   int realtime_priority = 80;
   int cpu = 1;                    // CPU for the cycle's thread with realtime
+  int worker_cpu = 0;             // CPU for the second plan's worker thread with realtime (two plans, parallel)
   bool progress = true;           // a line a second on stderr
   std::size_t log_ring_capacity = 1 << 14;
   // An offline solution of the replayed recording: cueing starts on its plan (not owned).

@@ -152,6 +152,7 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("qp_dump.min_interval", c.qp_dump_min_interval_s, e.qp_dump_min_interval_s, &d);
   Compare("qp_dump.max_files", c.qp_dump_max_files, e.qp_dump_max_files, &d);
   Compare("alternative_plan.enabled", c.alternative.enabled, e.alternative.enabled, &d);
+  Compare("alternative_plan.parallel", c.alternative.parallel, e.alternative.parallel, &d);
   Compare("alternative_plan.margin", c.alternative.margin, e.alternative.margin, &d);
   Compare("alternative_plan.check_interval", c.alternative.check_interval, e.alternative.check_interval, &d);
   Compare("alternative_plan.distinct_wrist", c.alternative.distinct_wrist, e.alternative.distinct_wrist, &d);

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -261,6 +263,36 @@ TEST_F(LiveSession, DeadlineAwareIterationsNeverMakeTheAnswerLate) {
   EXPECT_EQ(unbounded.live_output.find("end_of_reference"), std::string::npos) << unbounded.live_output;
   // The robot stopped on late answers before the reference was through.
   EXPECT_LT(ReadTrajectory(Path("robot.h5")).time.size(), reference_cycles) << unbounded.robot_output;
+}
+
+// Two plans, each preparation slowed to 7 ms: one after the other they would take 14 ms, beyond the 12 ms
+// cycle; with the second plan on the worker thread (alternative_plan.parallel = 1) both fit, and the
+// answers stay on time while both are prepared and compared.
+TEST_F(LiveSession, TwoPlansInParallelKeepTheAnswersOnTime) {
+  std::ofstream(Path("two.cfg")) << "cycle.neutral_position_tolerance = 0.01\n"
+                                    "cycle.rest_velocity_tolerance = 0.001\n"
+                                    "supervisor.max_consecutive_overruns = 1000\n"
+                                    "alternative_plan.enabled = 1\n"
+                                    "alternative_plan.parallel = 1\n"
+                                    "rti.injected_iteration_delay = 0.007\n"
+                                    "rti.preparation_budget = 0.009\n";
+  const Result r = Run("--reference=ref.h5 --log=live.h5 --config=two.cfg", "--duration=25 --max_late=20");
+  EXPECT_EQ(r.live_exit, 0) << r.live_output << r.robot_output;
+  EXPECT_NE(r.live_output.find("end_of_reference"), std::string::npos) << r.live_output;
+  ExpectSafeAndLogged(r);
+  const Eigen::VectorXd late = h5::ReadVector(h5::OpenForReading(Path("robot.h5")), "robot/late");
+  Eigen::Index end = late.size();
+  while (end > 0 && late(end - 1) != 0.0) --end;  // the cycles after cms_live ended
+  EXPECT_LE(late.head(end).sum(), 10.0) << r.robot_output;  // this shared machine's stalls, a few at most
+  const Eigen::VectorXd preparation = h5::ReadVector(h5::OpenForReading(Path("live.h5")), "timing/preparation");
+  // Every preparation lasts about one slowed plan (7 ms), not two: startup and washout prepare one plan,
+  // cueing both in parallel.
+  std::vector<double> p(preparation.data(), preparation.data() + preparation.size());
+  std::sort(p.begin(), p.end());
+  ASSERT_FALSE(p.empty());
+  std::printf("preparation median %.2f ms, p99 %.2f ms\n", 1e3 * p[p.size() / 2], 1e3 * p[p.size() * 99 / 100]);
+  EXPECT_GT(p[p.size() / 2], 0.007);
+  EXPECT_LT(p[p.size() / 2], 0.0115);
 }
 
 TEST(CmsLive, BadInputIsExitTwo) {

@@ -3,12 +3,16 @@
 // its keys), and what it does on a lateral doublet whose long-horizon plan turns the wrist the worse way.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
+#include <thread>
 #include <vector>
 
 #include "core/config.h"
@@ -27,6 +31,8 @@ namespace {
 
 constexpr double kLimitTolerance = 1e-9;  // the plant's largest excursion beyond Table II
 constexpr double kObjectiveTolerance = 1e-12;  // relative, of two sums of the same terms
+// A preparation budget no preparation of these tests comes near: the parallel second plan is never late.
+constexpr double kNeverLateBudget = 10.0;  // [s]
 
 // A plan of the plain model: seeded random inputs at 20 % of u_max from x_neut, simulated stage by stage.
 void RandomPlan(const CmsParameters& p, unsigned seed, std::vector<VecX>* x, std::vector<VecU>* u) {
@@ -127,18 +133,20 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   ControlCycleOptions o;
   ConfigFile config = ConfigFile::Parse(
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
-      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\n",
+      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
   EXPECT_TRUE(o.alternative.enabled);
+  EXPECT_TRUE(o.alternative.parallel);
   EXPECT_DOUBLE_EQ(o.alternative.margin, 0.05);
   EXPECT_EQ(o.alternative.check_interval, 10);
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
   EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
-  for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.margin = 1",
+  for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.parallel = 0.5",
+                                "alternative_plan.margin = 1",
                                 "alternative_plan.check_interval = 0", "alternative_plan.distinct_wrist = 0",
                                 "alternative_plan.useless_ratio = 1"}) {
     ControlCycleOptions other;
@@ -157,12 +165,14 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
 }
 
 template <typename Model>
-void ExpectTwoPlanCycleNeverAllocates() {
+void ExpectTwoPlanCycleNeverAllocates(bool parallel) {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
   p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   ControlCycleOptions options;
   options.alternative.enabled = true;
+  options.alternative.parallel = parallel;
+  options.rti.preparation_budget_s = kNeverLateBudget;
   options.alternative.check_interval = 2;  // restarts on the mirror way within the guarded steps
   ControlCycle<Model> cycle(p, options, p.x_neutral());
   PlantSimulator plant(p, PlantOptions(), p.x_neutral());
@@ -188,9 +198,15 @@ void ExpectTwoPlanCycleNeverAllocates() {
   };
   for (int i = 0; i < 5; ++i) step(i);  // warm up
   const long restarts_before = cycle.alternative_restarts();
+  ASSERT_EQ(cycle.plan_worker() != nullptr, parallel);
+  if (parallel) cycle.plan_worker()->set_allocation_counter(&testing::ThreadAllocationCount);
   testing::AllocationGuard guard;
   for (int i = 5; i < 300; ++i) step(i);
   EXPECT_EQ(guard.allocations(), 0) << guard.Report();
+  if (parallel) {
+    EXPECT_EQ(cycle.plan_worker()->job_allocations(), 0);  // the worker's thread
+    EXPECT_EQ(cycle.alternative_late(), 0);
+  }
   // The second plan's paths ran under the guard.
   EXPECT_GT(cycle.alternative_restarts(), restarts_before);
   // The exchange itself (rare on this cue), between prepared controllers, and their steps after it.
@@ -211,8 +227,14 @@ void ExpectTwoPlanCycleNeverAllocates() {
   EXPECT_GT(cycle.last_preparation_time_s(), 0.0);
 }
 
-TEST(TwoPlans, PrepareAndStepNeverAllocateSm) { ExpectTwoPlanCycleNeverAllocates<PlainStageModel>(); }
-TEST(TwoPlans, PrepareAndStepNeverAllocateAm) { ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(); }
+TEST(TwoPlans, PrepareAndStepNeverAllocateSm) { ExpectTwoPlanCycleNeverAllocates<PlainStageModel>(false); }
+TEST(TwoPlans, PrepareAndStepNeverAllocateAm) { ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(false); }
+TEST(TwoPlans, PrepareAndStepNeverAllocateOnEitherThreadInParallelSm) {
+  ExpectTwoPlanCycleNeverAllocates<PlainStageModel>(true);
+}
+TEST(TwoPlans, PrepareAndStepNeverAllocateOnEitherThreadInParallelAm) {
+  ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(true);
+}
 
 // The paper battery's lateral doublet of 2 m/s^2, 3 s, with an 8.64 s horizon (the default grid and 60
 // coarse stages): one plan turns the wrist the way that cms_offline's start also finds, and tracks
@@ -227,9 +249,11 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
     if (entry.file_name == "f_y_doublet_A2_D3.h5") reference = MakeSyntheticSignal(entry.options);
   }
   ASSERT_GT(reference.size(), 0) << "no f_y_doublet_A2_D3 in the battery";
-  const auto felt = [&](bool two_plans, ClosedLoopSummary* summary, Trajectory* run) {
+  const auto felt = [&](bool two_plans, ClosedLoopSummary* summary, Trajectory* run, bool parallel = false) {
     ClosedLoopOptions options;
     options.cycle.alternative.enabled = two_plans;
+    options.cycle.alternative.parallel = parallel;
+    options.rti.preparation_budget_s = kNeverLateBudget;  // max_sqp_iterations 1: no other effect
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
     *run = RunClosedLoop(p, reference, options, summary);
@@ -249,6 +273,104 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
     EXPECT_EQ(s->rti.fallbacks, 0);
     EXPECT_EQ(s->final_state, SupervisorState::kCueing);
   }
+  // The second plan prepared on the worker thread: the same arithmetic, the same run to the last bit.
+  ClosedLoopSummary parallel_summary;
+  Trajectory parallel_run;
+  const double parallel = felt(true, &parallel_summary, &parallel_run, /*parallel=*/true);
+  EXPECT_EQ(parallel, two);
+  EXPECT_EQ(parallel_run.q, two_run.q);
+  EXPECT_EQ(parallel_run.u, two_run.u);
+  EXPECT_EQ(parallel_run.numeric_attributes.at("alternative_swaps"),
+            two_run.numeric_attributes.at("alternative_swaps"));
+  EXPECT_EQ(parallel_run.numeric_attributes.at("alternative_late"), 0.0);
+}
+
+// Two plans in parallel whose second plan is slowed to `slow_second` [s] per preparation against a
+// preparation budget of `budget`, `cycles` cycles of a yaw and lateral cue with a pause of `pause` [s]
+// after each (0: back to back); the commands, the longest preparation and the cycle's counts.
+struct LateRun {
+  std::vector<VecU> commands;
+  double longest_preparation = 0.0;
+  long late = 0, swaps = 0, restarts = 0;
+};
+LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second, int cycles, double pause) {
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;
+  ControlCycleOptions options;
+  options.alternative.enabled = two_plans;
+  options.alternative.parallel = true;
+  options.rti.preparation_budget_s = budget;
+  ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+  cycle.mutable_alternative().InjectIterationDelay(slow_second);
+  PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+  VecY rest;
+  rest << p.rest_specific_force(), Vec3::Zero();
+  std::vector<VecY> preview(p.horizon + 1, rest);
+  CycleInput in;
+  in.preview = &preview;
+  LateRun r;
+  for (int i = 0; i < cycles; ++i) {
+    for (int k = 0; k <= p.horizon; ++k) {
+      preview[k] = rest;
+      preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
+      preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
+    }
+    cycle.Prepare(&preview);
+    r.longest_preparation = std::max(r.longest_preparation, cycle.last_preparation_time_s());
+    const PlantMeasurement m = plant.Measure();
+    in.time = i * p.sample_time;
+    in.q_measured = m.q;
+    in.v_measured_axes_0_7 = m.v_axes_0_7;
+    const CycleOutput out = cycle.Step(in);
+    EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
+    r.commands.push_back(out.command.command_acceleration);
+    plant.Step(out.command.increment);
+    std::this_thread::sleep_for(std::chrono::duration<double>(pause));
+  }
+  r.late = cycle.alternative_late();
+  r.swaps = cycle.alternative_swaps();
+  r.restarts = cycle.alternative_restarts();
+  return r;
+}
+
+// A second plan on the worker thread that is never ready within the preparation budget is never used:
+// the commands are one plan's, bit for bit, and the preparation is not held up by it.
+TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
+  constexpr double kBudget = 0.004;      // [s]
+  constexpr double kSlowSecond = 0.030;  // [s]
+  constexpr double kPause = 0.010;       // [s] after each cycle: about t_s
+  constexpr int kCycles = 20;
+  const LateRun one = RunWithASlowSecondPlan(false, kBudget, kSlowSecond, kCycles, kPause);
+  const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause);
+  EXPECT_EQ(two.swaps, 0);
+  // Every start is late; the cycles while it runs (two or three here) find the worker busy, run one
+  // plan, and start it again on the mirror way once it is done.
+  EXPECT_GE(two.late, 1);
+  EXPECT_GE(two.restarts, 2);
+  ASSERT_EQ(one.commands.size(), two.commands.size());
+  for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
+  // Not waited for beyond the budget: the preparation ends within it plus the plan's own time, well
+  // under the 30 ms the second plan takes.
+  EXPECT_LT(two.longest_preparation, 0.5 * kSlowSecond) << "one plan's longest " << one.longest_preparation << " s";
+}
+
+// A second plan that is late but done by the next cycle takes the step it missed there and stays on
+// its way: it is never started again (one start), however many preparations were late.
+TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay) {
+  // The plan's own preparation (a few tenths of a millisecond) never lasts as long as the second's, and
+  // the pause leaves the second's 40 ms to end before the next cycle.
+  constexpr double kBudget = 0.001;      // [s]
+  constexpr double kSlowSecond = 0.020;  // [s]
+  constexpr double kPause = 0.060;       // [s]
+  constexpr int kCycles = 15;
+  const LateRun one = RunWithASlowSecondPlan(false, kBudget, kSlowSecond, kCycles, kPause);
+  const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause);
+  EXPECT_EQ(two.late, kCycles);
+  EXPECT_EQ(two.restarts, 1);
+  EXPECT_EQ(two.swaps, 0);
+  ASSERT_EQ(one.commands.size(), two.commands.size());
+  for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
 }
 
 }  // namespace

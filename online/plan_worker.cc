@@ -1,0 +1,113 @@
+#include "online/plan_worker.h"
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <cstring>
+#include <stdexcept>
+#include <utility>
+
+namespace cms {
+
+PlanWorker::PlanWorker(std::function<void()> job) : job_(std::move(job)), thread_([this] { Loop(); }) {}
+
+PlanWorker::~PlanWorker() {
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    finished_.wait(lock, [this] { return !pending_; });
+    stop_ = true;
+  }
+  started_.notify_one();
+  thread_.join();
+}
+
+void PlanWorker::Start() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (pending_) throw std::logic_error("PlanWorker::Start: the previous job is still running");
+    pending_ = true;
+    running_.store(true, std::memory_order_release);
+  }
+  started_.notify_one();
+}
+
+bool PlanWorker::WaitUntil(Clock::time_point deadline) {
+  std::exception_ptr error;
+  // The caller has nothing else to do until the deadline: spin (a sleeping thread's wake-up is slow on a
+  // virtual machine), then take the mutex to see the job's end.
+  while (running_.load(std::memory_order_acquire) && Clock::now() < deadline) {
+    __builtin_ia32_pause();
+  }
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!finished_.wait_until(lock, deadline, [this] { return !pending_; })) return false;
+    std::swap(error, error_);
+  }
+  if (error) std::rethrow_exception(error);
+  return true;
+}
+
+void PlanWorker::Wait() {
+  std::exception_ptr error;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    finished_.wait(lock, [this] { return !pending_; });
+    std::swap(error, error_);
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+bool PlanWorker::busy() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return pending_;
+}
+
+std::int64_t PlanWorker::job_allocations() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return job_allocations_;
+}
+
+std::string PlanWorker::EnterRealtime(int priority, int cpu) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  const int rc = ::pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &sp);
+  std::string report = rc == 0 ? "SCHED_FIFO " + std::to_string(priority)
+                               : std::string("SCHED_FIFO not permitted (") + std::strerror(rc) + ")";
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  const int ra = ::pthread_setaffinity_np(thread_.native_handle(), sizeof(set), &set);
+  report += ra == 0 ? "; CPU " + std::to_string(cpu)
+                    : std::string("; CPU affinity not permitted (") + std::strerror(ra) + ")";
+  return report;
+}
+
+void PlanWorker::Loop() {
+  for (;;) {
+    std::int64_t (*count)() = nullptr;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      started_.wait(lock, [this] { return pending_ || stop_; });
+      if (stop_) return;
+      count = allocation_count_;
+    }
+    const std::int64_t before = count ? count() : 0;
+    std::exception_ptr error;
+    try {
+      job_();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    const std::int64_t made = count ? count() - before : 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      error_ = error;
+      job_allocations_ += made;
+      pending_ = false;
+      running_.store(false, std::memory_order_release);
+    }
+    finished_.notify_all();
+  }
+}
+
+}  // namespace cms
