@@ -35,7 +35,7 @@ DEFINE_string(log, "", "the session's log (HDF5: the Trajectory layout plus /liv
 DEFINE_string(config, "",
               "parameter file (core keys, kalman.*, guard.*, supervisor.*, cycle.*, rti.*, rsi.sign, rsi.offset)");
 DEFINE_string(warm_start, "", "offline solution of the --reference recording to start cueing on");
-DEFINE_string(preset, "default", "controller setup before --config: default or paper (docs/online.md, \"Presets\")");
+DEFINE_string(preset, "default", "controller setup before --config: default, paper or two_plans (docs/online.md, \"Presets\")");
 DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle (warns if not permitted)");
 DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
 DEFINE_int32(worker_cpu, 0, "CPU of the second plan's worker thread with --realtime (alternative_plan.parallel = 1)");

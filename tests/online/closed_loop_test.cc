@@ -164,9 +164,17 @@ TEST(ClosedLoop, ApplyPresetSetsTheOptionsTheRunUses) {
   EXPECT_EQ(options.cycle.rti.feedback_phase, FeedbackPhase::kQp);
   EXPECT_EQ(p.horizon, 60);
   EXPECT_EQ(options.kalman.initial_std_q, ClosedLoopOptions::TightPrior().initial_std_q);
+  ApplyPreset("two_plans", &p, &options);
+  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
+  EXPECT_EQ(p.horizon, 132);
+  EXPECT_EQ(p.coarse_stages, 60);
+  EXPECT_NEAR(p.stage_offset(p.horizon) * p.sample_time, 8.64, 1e-12);
+  EXPECT_TRUE(options.cycle.alternative.enabled);
+  EXPECT_TRUE(options.cycle.alternative.parallel);
   ApplyPreset("default", &p, &options);
   EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
   EXPECT_EQ(p.horizon, DefaultParameters().horizon);
+  EXPECT_FALSE(options.cycle.alternative.enabled);  // every preset sets it
   EXPECT_THROW(ApplyPreset("nonesuch", &p, &options), InputError);
 }
 

@@ -6,6 +6,7 @@ cms_add_test(online_rti_tests
   stage_grid_test.cc
   closed_loop_test.cc
   two_plans_test.cc
+  plan_worker_test.cc
   LIBS cms_online cms_offline_lib cms_test_alloc)
 target_compile_definitions(online_rti_tests PRIVATE CMS_ONLINE_BIN="$<TARGET_FILE:cms_online_bin>")
 add_dependencies(online_rti_tests cms_online_bin)

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Two plans on the 8.64 s horizon against the default (docs/gap.md, "Two plans"), beyond the SM sweep of
+# experiments/gap_horizon_sweep.sh:
+#   1. the 55 maneuvers of that sweep (the paper's 48 test signals, the double lane change at 40-100 km/h)
+#      AM on the vibrating plant, against the better of two 12 ms optima (the second from the default's run);
+#   2. 12 maneuvers that no test, no lever and no sweep uses (amplitudes and durations between the
+#      battery's, lane changes at 45, 65 and 85 km/h), SM on the ideal plant, the same yardstick;
+#   3. the study's eight references (experiments/gap_study.sh), SM ideal and AM vibration, against
+#      cms_offline's 12 ms optimum, as in docs/results.md.
+# Two plans run on one thread here (alternative_plan.parallel = 0: the same commands, independent of the
+# load); experiments/two_plans_timing.sh measures the step times. Then the tables (scripts/gap_table.py).
+# Usage: bash experiments/two_plans_study.sh [OUT_DIR]
+# Needs a build (bash scripts/setup.sh); the 12 ms optima are solved once and kept in OUT_DIR/yardsticks.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-out/two_plans_study}
+bin=build/bin
+two="horizon = 132;coarse_stages = 60;alternative_plan.enabled = 1"
+mkdir -p "$out/refs/fresh"
+[ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
+[ -f "$out/refs/city60.h5" ] || "$bin/cms_signal" --bundled --out="$out/refs/city60.h5" > /dev/null
+[ -f "$out/refs/city332.h5" ] || "$bin/make_long_reference" --duration=332 --out="$out/refs/city332.h5" > /dev/null
+# 1.
+battery55="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
+"$bin/cms_gap_study" --references="$battery55" --variants=default --custom="$two" --pairs=am:vibration \
+  --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" --out="$out/am55.csv" \
+  --progress=false > "$out/am55.log"
+# 2.
+fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
+       omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2 f_z:doublet:1.5:2)
+references=""
+for f in "${fresh[@]}"; do
+  IFS=: read -r channel shape amplitude duration <<< "$f"
+  file="$out/refs/fresh/${channel}_${shape}_A${amplitude}_D${duration}.h5"
+  [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
+    --duration="$duration" --out="$file" > /dev/null
+  references="$references$file,"
+done
+"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=default --custom="$two" \
+  --pairs=sm:ideal --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" \
+  --out="$out/fresh.csv" --progress=false > "$out/fresh.log"
+# 3.
+b="$out/refs/battery"
+study="$out/refs/city60.h5,dlc:80,dlc:60,$b/f_x_pulse_A4_D3.h5,$b/f_x_doublet_A4_D1.h5,$b/f_y_pulse_A4_D3.h5"
+study="$study,$b/f_y_doublet_A4_D1.h5,$out/refs/city332.h5"
+"$bin/cms_gap_study" --references="$study" --variants= --custom="$two" --yardstick_dir="$out/yardsticks/single" \
+  --out="$out/study.csv" --progress=false > "$out/study.log"
+for name in am55 fresh; do
+  /usr/bin/python3 scripts/gap_table.py --summary "$out/$name.csv" > "$out/${name}_summary.md"
+  /usr/bin/python3 scripts/gap_table.py "$out/$name.csv" > "$out/$name.md"
+done
+/usr/bin/python3 scripts/gap_table.py "$out/study.csv" > "$out/study.md"
+echo "wrote $out/am55*.md, $out/fresh*.md and $out/study.md"

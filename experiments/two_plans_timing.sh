@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Step times of two plans (docs/online.md, "Two plans"): the bundled drive with the default, the 8.64 s
+# horizon with one plan, with two plans on one thread and with the second plan on a worker thread
+# (alternative_plan.parallel = 1), AM on the vibrating plant and SM on the ideal one, one run at a time;
+# then a markdown table of step p50 / p99 / max, feedback p99, the gap and the late second plans.
+# Step times depend on the machine's load: run it on an otherwise idle machine with 2 cores or more.
+# Usage: bash experiments/two_plans_timing.sh [OUT_DIR]
+# Needs a build (bash scripts/setup.sh); the 12 ms optima are solved once and kept in OUT_DIR/yardsticks.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-out/two_plans_timing}
+bin=build/bin
+mkdir -p "$out/refs"
+[ -f "$out/refs/city60.h5" ] || "$bin/cms_signal" --bundled --out="$out/refs/city60.h5" > /dev/null
+long="horizon = 132;coarse_stages = 60"
+setups=("default|"
+        "one_plan_8.64s|$long"
+        "two_plans_one_thread|$long;alternative_plan.enabled = 1"
+        "two_plans_parallel|$long;alternative_plan.enabled = 1;alternative_plan.parallel = 1")
+for setup in "${setups[@]}"; do
+  name=${setup%%|*}
+  keys=${setup#*|}
+  rm -rf "$out/runs_$name"
+  if [ -z "$keys" ]; then variant=(--variants=default); else variant=(--variants= --custom="$keys"); fi
+  "$bin/cms_gap_study" --references="$out/refs/city60.h5" "${variant[@]}" \
+    --pairs=am:vibration,sm:ideal --yardstick_dir="$out/yardsticks" --runs_dir="$out/runs_$name" \
+    --out="$out/$name.csv" --progress=false > "$out/$name.log"
+done
+/usr/bin/python3 - "$out" "${setups[@]%%|*}" > "$out/steps.md" <<'PY'
+import csv, glob, sys
+import h5py
+out, names = sys.argv[1], sys.argv[2:]
+print("| setup | model | step p50 / p99 / max [ms] | feedback p99 [ms] | gap | second plan late |")
+print("|---|---|---|---|---|---|")
+for name in names:
+    for row in csv.DictReader(open(f"{out}/{name}.csv")):
+        run = glob.glob(f"{out}/runs_{name}/*_{row['model']}_{row['plant']}.h5")[0]
+        attrs = h5py.File(run, "r").attrs
+        late = f"{int(attrs['alternative_late'])} of {int(attrs['steps'])}" if "alternative_late" in attrs else ""
+        print(f"| {name} | {row['model']} {row['plant']} | {float(row['step_p50_ms']):.2f} / "
+              f"{float(row['step_p99_ms']):.2f} / {float(row['step_max_ms']):.2f} | "
+              f"{float(row['feedback_p99_ms']):.3f} | {float(row['gap']):.3f} | {late} |")
+PY
+echo "wrote $out/steps.md"
