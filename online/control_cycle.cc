@@ -164,6 +164,7 @@ ControlCycle<Model>::ControlCycle(const CmsParameters& params, const ControlCycl
   if (!options_.IsValid(&why)) throw std::invalid_argument("ControlCycle: " + why);
   alternative_preview_.assign(params.horizon + 1, VecY::Zero());
   alternative_step_preview_.assign(params.horizon + 1, VecY::Zero());
+  job_step_preview_.assign(params.horizon + 1, VecY::Zero());
   if (options_.alternative.enabled && options_.alternative.parallel) {
     worker_ = std::make_unique<PlanWorker>([this] { RunAlternativeJob(); });
   }
@@ -238,8 +239,15 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
     alternative_step_deferred_ = false;
     return false;
   }
+  if (worker_) worker_->Wait();  // done (not busy): rethrows what a late job threw, if anything
   job_step_ = alternative_step_deferred_ && !alternative_restart_pending_;
   alternative_step_deferred_ = false;
+  if (job_step_) {
+    // The job's own copies: Step() may keep the next step while a late job still runs.
+    job_x_axes_ = deferred_x_axes_;
+    job_x_command_ = deferred_x_command_;
+    job_step_preview_.swap(alternative_step_preview_);  // same sizes: no allocation
+  }
   job_restart_ = alternative_restart_pending_;
   if (job_restart_) {
     // The plan as this cycle's preparation will move it on, with the wrist turned the mirror way: axes
@@ -276,10 +284,10 @@ void ControlCycle<Model>::RunAlternativeJob() {
   //    state and reference, and its objective of eq. (11).
   job_broken_ = false;
   if (job_step_) {
-    const State x0 = Model::FromAxisState(deferred_x_axes_, alternative_.working_states()[0]);
-    alternative_.SetCommandState(deferred_x_command_);
-    if (alternative_.InputsAreFinite(x0, alternative_step_preview_)) {
-      alternative_.Feedback(x0, alternative_step_preview_);
+    const State x0 = Model::FromAxisState(job_x_axes_, alternative_.working_states()[0]);
+    alternative_.SetCommandState(job_x_command_);
+    if (alternative_.InputsAreFinite(x0, job_step_preview_)) {
+      alternative_.Feedback(x0, job_step_preview_);
     } else {
       job_broken_ = !job_restart_;
     }
@@ -368,12 +376,16 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
     const VecX x_command_before = controller_.command_state();
     out.command = controller_.Feedback(x0, *preview);
     if ((alternative_prepared_ || alternative_late_in_flight_) && mode == TrackingMode::kOutput) {
-      // The second plan's step from the same estimate and commanded state as this feedback: taken at
-      // the start of its next preparation (on the worker, with `parallel`).
-      deferred_x_axes_ = kalman_.state();
-      deferred_x_command_ = x_command_before;
-      std::copy(preview->begin(), preview->begin() + params_.horizon + 1, alternative_step_preview_.begin());
-      alternative_step_deferred_ = true;
+      if (static_cast<int>(preview->size()) > params_.horizon) {
+        // The second plan's step from the same estimate and commanded state as this feedback: taken
+        // at the start of its next preparation (on the worker, with `parallel`).
+        deferred_x_axes_ = kalman_.state();
+        deferred_x_command_ = x_command_before;
+        std::copy(preview->begin(), preview->begin() + params_.horizon + 1, alternative_step_preview_.begin());
+        alternative_step_deferred_ = true;
+      } else {
+        alternative_restart_pending_ = true;  // no reference for its step: it starts again
+      }
     }
     alternative_prepared_ = false;
     alternative_late_in_flight_ = false;

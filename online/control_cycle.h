@@ -195,6 +195,9 @@ class ControlCycle {
   std::vector<VecY> alternative_step_preview_;  // the reference
   // The job's inputs (set by BeginAlternative, read by RunAlternativeJob) and outputs.
   bool job_step_ = false;
+  VecX job_x_axes_ = VecX::Zero();      // the step's estimate, commanded state and reference
+  VecX job_x_command_ = VecX::Zero();
+  std::vector<VecY> job_step_preview_;
   bool job_restart_ = false;
   VecX job_command_state_ = VecX::Zero();
   bool job_broken_ = false;
