@@ -350,9 +350,9 @@ TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
   EXPECT_GE(two.restarts, 2);
   ASSERT_EQ(one.commands.size(), two.commands.size());
   for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
-  // Not waited for beyond the budget: the preparation ends within it plus the plan's own time, well
-  // under the 30 ms the second plan takes.
-  EXPECT_LT(two.longest_preparation, 0.5 * kSlowSecond) << "one plan's longest " << one.longest_preparation << " s";
+  // Not waited for beyond the budget: the preparation ends within it plus the plan's own time, under the
+  // 30 ms the second plan takes (measured 4.3 ms; 15 ms under ThreadSanitizer).
+  EXPECT_LT(two.longest_preparation, kSlowSecond) << "one plan's longest " << one.longest_preparation << " s";
 }
 
 // A second plan that is late but done by the next cycle takes the step it missed there and stays on
