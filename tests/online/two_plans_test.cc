@@ -351,7 +351,7 @@ TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
   ASSERT_EQ(one.commands.size(), two.commands.size());
   for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
   // Not waited for beyond the budget: the preparation ends within it plus the plan's own time, under the
-  // 30 ms the second plan takes (measured 4.3 ms; 15 ms under ThreadSanitizer).
+  // 30 ms the second plan takes (15 ms under ThreadSanitizer, which slows everything).
   EXPECT_LT(two.longest_preparation, kSlowSecond) << "one plan's longest " << one.longest_preparation << " s";
 }
 
