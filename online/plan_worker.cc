@@ -8,6 +8,18 @@
 #include <utility>
 
 namespace cms {
+namespace {
+
+// The processor's hint for a spin-wait loop (less power, the sibling hardware thread goes first).
+inline void CpuRelax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__) || defined(__arm__)
+  asm volatile("yield");
+#endif
+}
+
+}  // namespace
 
 PlanWorker::PlanWorker(std::function<void()> job) : job_(std::move(job)), thread_([this] { Loop(); }) {}
 
@@ -36,7 +48,7 @@ bool PlanWorker::WaitUntil(Clock::time_point deadline) {
   // The caller has nothing else to do until the deadline: spin (a sleeping thread's wake-up is slow on a
   // virtual machine), then take the mutex to see the job's end.
   while (running_.load(std::memory_order_acquire) && Clock::now() < deadline) {
-    __builtin_ia32_pause();
+    CpuRelax();
   }
   {
     std::unique_lock<std::mutex> lock(mutex_);
