@@ -1,5 +1,7 @@
 #include "online/presets.h"
 
+#include <string>
+
 #include "core/config.h"
 #include "io/errors.h"
 
@@ -8,35 +10,27 @@ namespace cms {
 std::vector<std::string> PresetNames() { return {"default", "paper", "two_plans"}; }
 
 std::string PresetConfigText(const std::string& name) {
-  if (name == "default") {
-    // The built-in values (core/parameters.h, online/rti_controller.h), written out.
+  // The default's graded grid (16 x 12 ms, 56 x 48 ms, then coarse stages of 96 ms) with its weights
+  // and the QP in the preparation; `coarse` of 96 ms set the horizon's length.
+  const auto graded = [](int coarse) {
     return "stage_steps = 4\n"
-           "horizon = 92\n"
+           "horizon = " + std::to_string(72 + coarse) + "\n"
            "fine_stages = 16\n"
-           "coarse_stages = 20\n"
+           "coarse_stages = " + std::to_string(coarse) + "\n"
            "coarse_stage_steps = 8\n"
            "tightening_steps = 8\n"
            "tightening_alpha = 0\n"
            "levenberg_marquardt = 0.01\n"
            "rti.advanced_step = 1\n"
-           "rti.max_sqp_iterations = 1\n"
-           "alternative_plan.enabled = 0\n";
+           "rti.max_sqp_iterations = 1\n";
+  };
+  if (name == "default") {
+    // The built-in values (core/parameters.h, online/rti_controller.h), written out: 4.8 s.
+    return graded(20) + "alternative_plan.enabled = 0\n";
   }
   if (name == "two_plans") {
-    // The default's grid with 60 coarse stages (8.64 s) and the second plan on the wrist's mirror way,
-    // prepared on the second core.
-    return "stage_steps = 4\n"
-           "horizon = 132\n"
-           "fine_stages = 16\n"
-           "coarse_stages = 60\n"
-           "coarse_stage_steps = 8\n"
-           "tightening_steps = 8\n"
-           "tightening_alpha = 0\n"
-           "levenberg_marquardt = 0.01\n"
-           "rti.advanced_step = 1\n"
-           "rti.max_sqp_iterations = 1\n"
-           "alternative_plan.enabled = 1\n"
-           "alternative_plan.parallel = 1\n";
+    // 60 coarse stages (8.64 s) and the second plan on the wrist's mirror way, prepared on the second core.
+    return graded(60) + "alternative_plan.enabled = 1\nalternative_plan.parallel = 1\n";
   }
   if (name == "paper") {
     return "stage_steps = 4\n"

@@ -164,6 +164,31 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_NE(why.find("advanced step"), std::string::npos) << why;
 }
 
+// One cycle at sample i on a yaw and lateral cue that moves the wrist and changes along the run: the
+// preview, the preparation, the measurement and the step; the plant follows the command. Allocation-free.
+template <typename Model>
+CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* cycle, PlantSimulator* plant,
+                            std::vector<VecY>* preview) {
+  VecY rest;
+  rest << p.rest_specific_force(), Vec3::Zero();
+  for (int k = 0; k <= p.horizon; ++k) {
+    VecY& y = (*preview)[k];
+    y = rest;
+    y[1] += 2.0 * std::sin(0.05 * (i + 4 * k));
+    y[5] = 0.5 * std::sin(0.03 * (i + 4 * k));
+  }
+  cycle->Prepare(preview);
+  const PlantMeasurement m = plant->Measure();
+  CycleInput in;
+  in.preview = preview;
+  in.time = i * p.sample_time;
+  in.q_measured = m.q;
+  in.v_measured_axes_0_7 = m.v_axes_0_7;
+  const CycleOutput out = cycle->Step(in);
+  plant->Step(out.command.increment);
+  return out;
+}
+
 template <typename Model>
 void ExpectTwoPlanCycleNeverAllocates(bool parallel) {
   CmsParameters p = DefaultParameters();
@@ -176,26 +201,8 @@ void ExpectTwoPlanCycleNeverAllocates(bool parallel) {
   options.alternative.check_interval = 2;  // restarts on the mirror way within the guarded steps
   ControlCycle<Model> cycle(p, options, p.x_neutral());
   PlantSimulator plant(p, PlantOptions(), p.x_neutral());
-  VecY rest;
-  rest << p.rest_specific_force(), Vec3::Zero();
-  std::vector<VecY> preview(p.horizon + 1, rest);
-  CycleInput in;
-  in.preview = &preview;
-  const auto step = [&](int i) {
-    // A yaw and lateral cue that moves the wrist, changing along the run.
-    for (int k = 0; k <= p.horizon; ++k) {
-      preview[k] = rest;
-      preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
-      preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
-    }
-    cycle.Prepare(&preview);
-    const PlantMeasurement m = plant.Measure();
-    in.time = i * p.sample_time;
-    in.q_measured = m.q;
-    in.v_measured_axes_0_7 = m.v_axes_0_7;
-    const CycleOutput out = cycle.Step(in);
-    plant.Step(out.command.increment);
-  };
+  std::vector<VecY> preview(p.horizon + 1);
+  const auto step = [&](int i) { StepOnAWristCue(p, i, &cycle, &plant, &preview); };
   for (int i = 0; i < 5; ++i) step(i);  // warm up
   const long restarts_before = cycle.alternative_restarts();
   ASSERT_EQ(cycle.plan_worker() != nullptr, parallel);
@@ -304,28 +311,13 @@ LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second
   ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
   cycle.mutable_alternative().InjectIterationDelay(slow_second);
   PlantSimulator plant(p, PlantOptions(), p.x_neutral());
-  VecY rest;
-  rest << p.rest_specific_force(), Vec3::Zero();
-  std::vector<VecY> preview(p.horizon + 1, rest);
-  CycleInput in;
-  in.preview = &preview;
+  std::vector<VecY> preview(p.horizon + 1);
   LateRun r;
   for (int i = 0; i < cycles; ++i) {
-    for (int k = 0; k <= p.horizon; ++k) {
-      preview[k] = rest;
-      preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
-      preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
-    }
-    cycle.Prepare(&preview);
+    const CycleOutput out = StepOnAWristCue(p, i, &cycle, &plant, &preview);
     r.longest_preparation = std::max(r.longest_preparation, cycle.last_preparation_time_s());
-    const PlantMeasurement m = plant.Measure();
-    in.time = i * p.sample_time;
-    in.q_measured = m.q;
-    in.v_measured_axes_0_7 = m.v_axes_0_7;
-    const CycleOutput out = cycle.Step(in);
     EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
     r.commands.push_back(out.command.command_acceleration);
-    plant.Step(out.command.increment);
     std::this_thread::sleep_for(std::chrono::duration<double>(pause));
   }
   r.late = cycle.alternative_late();
