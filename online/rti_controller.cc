@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 
 namespace cms {
 namespace {
@@ -486,8 +487,10 @@ void RtiController<Model>::Prepare(const VecX& x0_axes_predicted, const std::vec
 template <typename Model>
 RtiCommand RtiController<Model>::Feedback(const State& x0_estimate,
                                           const std::vector<VecY>& reference) {
-  if (static_cast<int>(reference.size()) < N_) {
-    throw std::invalid_argument("RtiController::Feedback: reference needs N + 1 stage values");
+  if (static_cast<int>(reference.size()) < N_ + 1) {
+    throw std::invalid_argument("RtiController::Feedback: the reference has " +
+                                std::to_string(reference.size()) + " values; it needs N + 1 = " +
+                                std::to_string(N_ + 1) + " (one per stage time)");
   }
   if (!InputsAreFinite(x0_estimate, reference)) {
     // The controller guard: never a NaN inside the solver.

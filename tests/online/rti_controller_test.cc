@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "core/kinematics.h"
@@ -118,6 +120,23 @@ TEST(RtiController, RestIsAFixedPoint) {
     EXPECT_LT(c.increment.norm(), kRestTolerance) << "step " << step;
     x = PlantStep(p, x, c);
   }
+}
+
+TEST(RtiController, FeedbackRefusesAReferenceShorterThanTheStageTimes) {
+  const CmsParameters p = ShortHorizon();
+  SmRtiController controller(p);
+  std::vector<VecY> reference = RestReference(p);  // N + 1 values
+  reference.pop_back();                            // N: one short
+  controller.Prepare();
+  try {
+    controller.Feedback(p.x_neutral(), reference);
+    FAIL() << "a reference of N values was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("has 20 values; it needs N + 1 = 21"), std::string::npos) << e.what();
+  }
+  reference.push_back(reference.back());  // N + 1 again: accepted
+  controller.Feedback(p.x_neutral(), reference);
+  EXPECT_EQ(controller.last_step().status, RtiStatus::kOk);
 }
 
 TEST(RtiController, TracksAStepInLateralForceAndRecoversFromInjectedFaults) {

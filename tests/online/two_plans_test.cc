@@ -300,7 +300,11 @@ struct LateRun {
   double longest_preparation = 0.0;
   long late = 0, swaps = 0, restarts = 0;
 };
-LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second, int cycles, double pause) {
+// After each cycle: a pause of `pause` seconds; with `until_idle`, then also until the worker has ended
+// its job (at most kIdleWait), so that a late job ends before the next cycle whatever the host's load.
+LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second, int cycles, double pause,
+                               bool until_idle = false) {
+  constexpr double kIdleWait = 5.0;  // [s]
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
   p.fine_stages = p.coarse_stages = 0;
@@ -319,6 +323,11 @@ LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second
     EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
     r.commands.push_back(out.command.command_acceleration);
     std::this_thread::sleep_for(std::chrono::duration<double>(pause));
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(kIdleWait);
+    while (until_idle && cycle.plan_worker() && cycle.plan_worker()->busy() &&
+           std::chrono::steady_clock::now() < give_up) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
   }
   r.late = cycle.alternative_late();
   r.swaps = cycle.alternative_swaps();
@@ -351,13 +360,13 @@ TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
 // its way: it is never started again (one start), however many preparations were late.
 TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay) {
   // The plan's own preparation (a few tenths of a millisecond) never lasts as long as the second's, and
-  // the pause leaves the second's 40 ms to end before the next cycle.
+  // each cycle waits for the second's job to end before the next one begins.
   constexpr double kBudget = 0.001;      // [s]
   constexpr double kSlowSecond = 0.020;  // [s]
-  constexpr double kPause = 0.060;       // [s]
+  constexpr double kPause = 0.010;       // [s]
   constexpr int kCycles = 15;
   const LateRun one = RunWithASlowSecondPlan(false, kBudget, kSlowSecond, kCycles, kPause);
-  const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause);
+  const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause, /*until_idle=*/true);
   EXPECT_EQ(two.late, kCycles);
   EXPECT_EQ(two.restarts, 1);
   EXPECT_EQ(two.swaps, 0);
