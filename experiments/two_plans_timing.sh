@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Step times of two plans (docs/online.md, "Two plans"): the bundled drive with the default, the 8.64 s
 # horizon with one plan, with two plans on one thread and with the second plan on a worker thread
-# (alternative_plan.parallel = 1), AM on the vibrating plant and SM on the ideal one, one run at a time;
-# then a markdown table of step p50 / p99 / max, feedback p99, the gap and the late second plans.
+# (alternative_plan.parallel = 1), the last also started at the checks without waiting for a distinct
+# mirror (alternative_plan.wait_for_distinct_mirror = 0), AM on the vibrating plant and SM on the ideal
+# one, one run at a time; then a markdown table of step p50 / p99 / max, feedback p99, the gap, the late
+# second plans, the cycles that waited for a distinct mirror and the second plan's starts.
 # Step times depend on the machine's load: run it on an otherwise idle machine with 2 cores or more.
 # Usage: bash experiments/two_plans_timing.sh [OUT_DIR]
 # Needs a build (bash scripts/setup.sh); the 12 ms optima are solved once and kept in OUT_DIR/yardsticks.
@@ -16,7 +18,8 @@ long="horizon = 132;coarse_stages = 60"
 setups=("default|"
         "one_plan_8.64s|$long"
         "two_plans_one_thread|$long;alternative_plan.enabled = 1"
-        "two_plans_parallel|$long;alternative_plan.enabled = 1;alternative_plan.parallel = 1")
+        "two_plans_parallel|$long;alternative_plan.enabled = 1;alternative_plan.parallel = 1"
+        "two_plans_parallel_at_checks|$long;alternative_plan.enabled = 1;alternative_plan.parallel = 1;alternative_plan.wait_for_distinct_mirror = 0")
 for setup in "${setups[@]}"; do
   name=${setup%%|*}
   keys=${setup#*|}
@@ -30,15 +33,17 @@ done
 import csv, glob, sys
 import h5py
 out, names = sys.argv[1], sys.argv[2:]
-print("| setup | model | step p50 / p99 / max [ms] | feedback p99 [ms] | gap | second plan late |")
-print("|---|---|---|---|---|---|")
+print("| setup | model | step p50 / p99 / max [ms] | feedback p99 [ms] | gap | second plan late | waiting | starts |")
+print("|---|---|---|---|---|---|---|---|")
 for name in names:
     for row in csv.DictReader(open(f"{out}/{name}.csv")):
         run = glob.glob(f"{out}/runs_{name}/*_{row['model']}_{row['plant']}.h5")[0]
         attrs = h5py.File(run, "r").attrs
         late = f"{int(attrs['alternative_late'])} of {int(attrs['steps'])}" if "alternative_late" in attrs else ""
+        waits = f"{int(attrs['alternative_waits'])}" if "alternative_waits" in attrs else ""
+        starts = f"{int(attrs['alternative_restarts'])}" if "alternative_restarts" in attrs else ""
         print(f"| {name} | {row['model']} {row['plant']} | {float(row['step_p50_ms']):.2f} / "
               f"{float(row['step_p99_ms']):.2f} / {float(row['step_max_ms']):.2f} | "
-              f"{float(row['feedback_p99_ms']):.3f} | {float(row['gap']):.3f} | {late} |")
+              f"{float(row['feedback_p99_ms']):.3f} | {float(row['gap']):.3f} | {late} | {waits} | {starts} |")
 PY
 echo "wrote $out/steps.md"

@@ -187,6 +187,7 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     out.numeric_attributes["alternative_swaps"] = static_cast<double>(cycle.alternative_swaps());
     out.numeric_attributes["alternative_restarts"] = static_cast<double>(cycle.alternative_restarts());
     out.numeric_attributes["alternative_late"] = static_cast<double>(cycle.alternative_late());
+    out.numeric_attributes["alternative_waits"] = static_cast<double>(cycle.alternative_waits());
   }
   out.numeric_attributes["sample_time"] = params.sample_time;
   out.string_attributes["supervisor_state"] = ToString(sup.state());

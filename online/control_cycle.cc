@@ -130,6 +130,7 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
   };
   flag("alternative_plan.enabled", &a.enabled);
   flag("alternative_plan.parallel", &a.parallel);
+  flag("alternative_plan.wait_for_distinct_mirror", &a.wait_for_distinct_mirror);
   const std::string margin = "alternative_plan.margin";
   if (config.Has(margin)) {
     const double v = config.TakeScalar(margin);
@@ -240,6 +241,17 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
     return false;
   }
   if (worker_) worker_->Wait();  // done (not busy): rethrows what a late job threw, if anything
+  if (alternative_restart_pending_ && options_.alternative.wait_for_distinct_mirror) {
+    // The mirror about axis 4's present position differs from the plan by twice the plan's own turn.
+    const std::vector<State>& x = controller_.working_states();
+    double turn = 0.0;
+    for (const State& xk : x) turn = std::max(turn, std::abs(xk[4] - x[0][4]));
+    if (2.0 * turn < options_.alternative.distinct_wrist) {
+      alternative_step_deferred_ = false;
+      ++alternative_waits_;
+      return false;
+    }
+  }
   job_step_ = alternative_step_deferred_ && !alternative_restart_pending_;
   alternative_step_deferred_ = false;
   if (job_step_) {

@@ -40,7 +40,8 @@ namespace cms {
 // reference; when its objective of eq. (11) is lower than the plan's by more than `margin` (a fraction)
 // the two are exchanged, and the next command comes from it. Every `check_interval` samples the second
 // plan is started again on the mirror way if it no longer is another way (axis 4 nowhere on the horizon
-// `distinct_wrist` [rad] from the plan's) or costs more than `useless_ratio` times the plan. Cueing only,
+// `distinct_wrist` [rad] from the plan's) or costs more than `useless_ratio` times the plan (with
+// `wait_for_distinct_mirror`, only once the mirror is another way itself). Cueing only,
 // with the advanced step (rti.advanced_step = 1); it doubles the preparation's work.
 // With `parallel` the second plan is prepared on a worker thread (online/plan_worker.h) while the cycle's
 // thread prepares the plan, and it is compared only if it is ready within rti.preparation_budget_s of
@@ -56,6 +57,10 @@ struct AlternativePlanOptions {
   int check_interval = 21;
   double distinct_wrist = 0.2;
   double useless_ratio = 3.0;
+  // A start on the mirror way waits until the mirror is another way: until the plan turns axis 4 by at
+  // least distinct_wrist / 2 somewhere on its horizon (the mirror then differs from it by distinct_wrist).
+  // Meanwhile the second plan is not prepared: the cycle runs one plan.
+  bool wait_for_distinct_mirror = true;
 };
 
 struct ControlCycleOptions {
@@ -88,7 +93,7 @@ struct ControlCycleOptions {
 // rti.max_sqp_iterations, rti.preparation_budget (s), rti.injected_iteration_delay (s, tests: a slow machine),
 // rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
 // qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.parallel
-// (0 or 1), alternative_plan.margin
+// (0 or 1), alternative_plan.wait_for_distinct_mirror (0 or 1), alternative_plan.margin
 // ([0, 1)), alternative_plan.check_interval (samples), alternative_plan.distinct_wrist (rad),
 // alternative_plan.useless_ratio (> 1). Throws ConfigError naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
@@ -158,6 +163,7 @@ class ControlCycle {
   long alternative_swaps() const { return alternative_swaps_; }      // plans exchanged
   long alternative_restarts() const { return alternative_restarts_; }  // second plan started on the mirror way
   long alternative_late() const { return alternative_late_; }  // parallel: not ready within the budget
+  long alternative_waits() const { return alternative_waits_; }  // cycles waiting for a distinct mirror
   // The worker thread that prepares the second plan (two plans, parallel), or nullptr.
   PlanWorker* plan_worker() { return worker_.get(); }
   // The wall time of the last Prepare() (both plans with two plans) [s].
@@ -206,6 +212,7 @@ class ControlCycle {
   long alternative_swaps_ = 0;
   long alternative_restarts_ = 0;
   long alternative_late_ = 0;
+  long alternative_waits_ = 0;
   VecX alternative_x0_ = VecX::Zero();    // the job's copies of the predicted state
   std::vector<VecY> alternative_preview_;  // and of the reference (the caller's may change meanwhile)
   double last_preparation_s_ = 0.0;

@@ -157,6 +157,8 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("alternative_plan.check_interval", c.alternative.check_interval, e.alternative.check_interval, &d);
   Compare("alternative_plan.distinct_wrist", c.alternative.distinct_wrist, e.alternative.distinct_wrist, &d);
   Compare("alternative_plan.useless_ratio", c.alternative.useless_ratio, e.alternative.useless_ratio, &d);
+  Compare("alternative_plan.wait_for_distinct_mirror", c.alternative.wait_for_distinct_mirror,
+          e.alternative.wait_for_distinct_mirror, &d);
 
   Compare("plant.kind", a.plant.kind, b.plant.kind, &d);
   Compare("plant.imu_force_noise", a.plant.imu_force_noise, b.plant.imu_force_noise, &d);

@@ -133,7 +133,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   ControlCycleOptions o;
   ConfigFile config = ConfigFile::Parse(
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
-      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n",
+      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
+      "alternative_plan.wait_for_distinct_mirror = 0\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
@@ -143,9 +144,11 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_EQ(o.alternative.check_interval, 10);
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
   EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
+  EXPECT_FALSE(o.alternative.wait_for_distinct_mirror);  // its default is 1
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.parallel = 0.5",
+                                "alternative_plan.wait_for_distinct_mirror = -1",
                                 "alternative_plan.margin = 1",
                                 "alternative_plan.check_interval = 0", "alternative_plan.distinct_wrist = 0",
                                 "alternative_plan.useless_ratio = 1"}) {
@@ -243,6 +246,58 @@ TEST(TwoPlans, PrepareAndStepNeverAllocateOnEitherThreadInParallelAm) {
   ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(true);
 }
 
+// With wait_for_distinct_mirror the second plan is started on the mirror way only in a cycle where the
+// plan turns axis 4 by at least distinct_wrist / 2 on its horizon (the mirror is then another way); in
+// the cycles before, it is not prepared, and the commands are one plan's, bit for bit.
+TEST(TwoPlans, WithWaitForDistinctMirrorTheSecondPlanStartsOnlyOnAnotherWay) {
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;
+  const auto run = [&](bool two_plans, std::vector<VecU>* commands, std::vector<double>* turns,
+                       std::vector<long>* restarts, std::vector<long>* waits) {
+    ControlCycleOptions options;
+    options.alternative.enabled = two_plans;
+    options.alternative.wait_for_distinct_mirror = true;
+    options.alternative.check_interval = 5;
+    ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+    PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+    std::vector<VecY> preview(p.horizon + 1);
+    for (int i = 0; i < 200; ++i) {
+      const std::vector<VecX>& x = cycle.controller().working_states();
+      double turn = 0.0;
+      for (const VecX& xk : x) turn = std::max(turn, std::abs(xk[4] - x[0][4]));
+      turns->push_back(turn);
+      commands->push_back(StepOnAWristCue(p, i, &cycle, &plant, &preview).command.command_acceleration);
+      restarts->push_back(cycle.alternative_restarts());
+      waits->push_back(cycle.alternative_waits());
+    }
+  };
+  std::vector<VecU> one, two;
+  std::vector<double> one_turns, turns;
+  std::vector<long> unused_restarts, unused_waits, restarts, waits;
+  run(false, &one, &one_turns, &unused_restarts, &unused_waits);
+  run(true, &two, &turns, &restarts, &waits);
+  const double half = 0.5 * AlternativePlanOptions().distinct_wrist;
+  long last_restarts = 0, last_waits = 0;
+  bool started = false;
+  for (std::size_t i = 0; i < two.size(); ++i) {
+    if (restarts[i] > last_restarts) {
+      EXPECT_GE(turns[i], half) << "started on a mirror that is not another way at sample " << i;
+      started = true;
+    }
+    if (waits[i] > last_waits) {
+      EXPECT_LT(turns[i], half) << "waited at sample " << i << " although the mirror was another way";
+    }
+    EXPECT_LE(restarts[i] - last_restarts + waits[i] - last_waits, 1) << "sample " << i;
+    if (!started) EXPECT_EQ(two[i], one[i]) << "sample " << i << ": one plan until the first start";
+    last_restarts = restarts[i];
+    last_waits = waits[i];
+  }
+  // Both paths ran: the plan at rest waits, and the cue turns the wrist far enough to start it.
+  EXPECT_GT(waits.back(), 0);
+  EXPECT_GT(restarts.back(), 0);
+}
+
 // The paper battery's lateral doublet of 2 m/s^2, 3 s, with an 8.64 s horizon (the default grid and 60
 // coarse stages): one plan turns the wrist the way that cms_offline's start also finds, and tracks
 // about three times worse than the other way (docs/gap.md, "Two plans": gap 3.00 against 1.06). The
@@ -298,7 +353,7 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
 struct LateRun {
   std::vector<VecU> commands;
   double longest_preparation = 0.0;
-  long late = 0, swaps = 0, restarts = 0;
+  long late = 0, swaps = 0, restarts = 0, waits = 0;
 };
 // After each cycle: a pause of `pause` seconds; with `until_idle`, then also until the worker has ended
 // its job (at most kIdleWait), so that a late job ends before the next cycle whatever the host's load.
@@ -332,6 +387,7 @@ LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second
   r.late = cycle.alternative_late();
   r.swaps = cycle.alternative_swaps();
   r.restarts = cycle.alternative_restarts();
+  r.waits = cycle.alternative_waits();
   return r;
 }
 
@@ -367,7 +423,9 @@ TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay
   constexpr int kCycles = 15;
   const LateRun one = RunWithASlowSecondPlan(false, kBudget, kSlowSecond, kCycles, kPause);
   const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause, /*until_idle=*/true);
-  EXPECT_EQ(two.late, kCycles);
+  // Every cycle but those that wait for a distinct mirror (the first, at rest) is late.
+  EXPECT_GT(two.late, 0);
+  EXPECT_EQ(two.late + two.waits, kCycles);
   EXPECT_EQ(two.restarts, 1);
   EXPECT_EQ(two.swaps, 0);
   ASSERT_EQ(one.commands.size(), two.commands.size());
