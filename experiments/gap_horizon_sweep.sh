@@ -4,7 +4,8 @@
 # the double lane change at 40-100 km/h, SM on the ideal plant, each against the better of two 12 ms
 # optima (cms_offline's start and the default's run: --yardstick_restart --restart_variant=default), then
 # a summary table (scripts/gap_table.py --summary); then the 8.64 s horizon with two plans
-# (alternative_plan.enabled = 1, docs/online.md "Two plans"). The gaps do not depend on the machine's load.
+# (alternative_plan.enabled = 1, docs/online.md "Two plans"), with and without the wait for a distinct
+# mirror. The gaps do not depend on the machine's load.
 # Usage: bash experiments/gap_horizon_sweep.sh [OUT_DIR] [COARSE_STAGES ...] (default: 25 30 35 40 45 50 60 80 100)
 # Needs a build (bash scripts/setup.sh); the optima are solved once and kept in OUT_DIR/yardsticks.
 set -euo pipefail
@@ -24,12 +25,16 @@ for c in $counts; do
     --out="$out/coarse$c.csv" --progress=false > "$out/coarse$c.log"
   files+=("$out/coarse$c.csv")
 done
-# Two plans on the 8.64 s horizon (60 coarse stages).
-"$bin/cms_gap_study" --references="$references" --variants=default \
-  --custom="horizon = 132;coarse_stages = 60;alternative_plan.enabled = 1" --pairs=sm:ideal --yardstick_restart \
-  --restart_variant=default --yardstick_dir="$out/yardsticks" --out="$out/two_plans60.csv" --progress=false \
-  > "$out/two_plans60.log"
-files+=("$out/two_plans60.csv")
+# Two plans on the 8.64 s horizon (60 coarse stages); then with the second plan started at the checks
+# without waiting for a distinct mirror (alternative_plan.wait_for_distinct_mirror = 0).
+for wait in 1 0; do
+  name=two_plans60; [ "$wait" = 1 ] || name=two_plans60_at_checks
+  "$bin/cms_gap_study" --references="$references" --variants=default \
+    --custom="horizon = 132;coarse_stages = 60;alternative_plan.enabled = 1;alternative_plan.wait_for_distinct_mirror = $wait" \
+    --pairs=sm:ideal --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" \
+    --out="$out/$name.csv" --progress=false > "$out/$name.log"
+  files+=("$out/$name.csv")
+done
 /usr/bin/python3 scripts/gap_table.py --summary "${files[@]}" > "$out/sweep.md"
 /usr/bin/python3 scripts/gap_table.py "${files[@]}" > "$out/sweep_by_reference.md"
 echo "wrote $out/sweep.md and $out/sweep_by_reference.md"

@@ -6,7 +6,8 @@
 #   2. 12 maneuvers that no test, no lever and no sweep uses (amplitudes and durations between the
 #      battery's, lane changes at 45, 65 and 85 km/h), SM on the ideal plant, the same yardstick;
 #   3. the study's eight references (experiments/gap_study.sh), SM ideal and AM vibration, against
-#      cms_offline's 12 ms optimum, as in docs/results.md.
+#      cms_offline's 12 ms optimum, as in docs/results.md;
+#   4. SM on the 55 and the 12 against the best of three 12 ms optima (the third from two plans' run).
 # Two plans run on one thread here (alternative_plan.parallel = 0: the same commands, independent of the
 # load); experiments/two_plans_timing.sh measures the step times. Then the tables (scripts/gap_table.py).
 # Usage: bash experiments/two_plans_study.sh [OUT_DIR]
@@ -45,9 +46,17 @@ study="$out/refs/city60.h5,dlc:80,dlc:60,$b/f_x_pulse_A4_D3.h5,$b/f_x_doublet_A4
 study="$study,$b/f_y_doublet_A4_D1.h5,$out/refs/city332.h5"
 "$bin/cms_gap_study" --references="$study" --variants= --custom="$two" --yardstick_dir="$out/yardsticks/single" \
   --out="$out/study.csv" --progress=false > "$out/study.log"
-for name in am55 fresh; do
+# 4. SM on the ideal plant on the 55 and the 12 maneuvers against the best of three 12 ms optima: from
+#    cms_offline's start, from the default's run and from the run of two plans (docs/gap.md, "Two plans").
+"$bin/cms_gap_study" --references="$battery55" --variants=default --custom="$two" --pairs=sm:ideal \
+  --yardstick_restart --restart_variant=default,custom --yardstick_dir="$out/yardsticks" --out="$out/best3_55.csv" \
+  --progress=false > "$out/best3_55.log"
+"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=default --custom="$two" \
+  --pairs=sm:ideal --yardstick_restart --restart_variant=default,custom --yardstick_dir="$out/yardsticks" \
+  --out="$out/best3_fresh.csv" --progress=false > "$out/best3_fresh.log"
+for name in am55 fresh best3_55 best3_fresh; do
   /usr/bin/python3 scripts/gap_table.py --summary "$out/$name.csv" > "$out/${name}_summary.md"
   /usr/bin/python3 scripts/gap_table.py "$out/$name.csv" > "$out/$name.md"
 done
 /usr/bin/python3 scripts/gap_table.py "$out/study.csv" > "$out/study.md"
-echo "wrote $out/am55*.md, $out/fresh*.md and $out/study.md"
+echo "wrote $out/am55*.md, $out/fresh*.md, $out/best3_*.md and $out/study.md"

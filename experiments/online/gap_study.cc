@@ -13,8 +13,9 @@
 // optima are solved once (cms_offline's defaults, --stage_steps=1 and 4) on the reference with its last
 // sample held for --end_hold seconds (10 by default), and kept in --yardstick_dir as
 // <reference>_<model>_m<steps>_hold<seconds>.h5. With --yardstick_restart the 12 ms optimum is solved
-// a second time, from the first variant's closed-loop run, and the one with the lower objective of
-// eq. (11) is the yardstick (cached as ..._from_<variant>.h5; docs/gap.md, "Local optima"). --runs_dir
+// again from the closed-loop run of each variant of --restart_variant (the first variant if none), and
+// the one with the lowest objective of eq. (11) is the yardstick (each cached as ..._from_<variant>.h5:
+// a solution of the same offline problem, whatever run it started from; docs/gap.md, "Local optima"). --runs_dir
 // keeps every run. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a run left the
 // limits or fell back, 2 bad input.
 #include <gflags/gflags.h>
@@ -56,8 +57,9 @@ DEFINE_bool(yardstick_restart, false,
             "also solve each 12 ms optimum from the first variant's closed-loop run (padded at rest over the "
             "hold) and keep the solution with the lower objective of eq. (11) (docs/gap.md, \"Local optima\")");
 DEFINE_string(restart_variant, "",
-              "with --yardstick_restart: the variant whose run the second start comes from (default: the first "
-              "variant; the custom variant comes before --variants); it runs first on every reference");
+              "with --yardstick_restart: comma-separated variants whose runs the further starts come from "
+              "(default: the first variant; the custom variant comes before --variants); they run first on "
+              "every reference, in this order");
 DEFINE_bool(list, false, "print the variants and their config keys, then exit");
 DEFINE_string(custom, "", "one more variant, custom, of preset default: config keys separated by ';'");
 DEFINE_double(end_hold, 10.0,
@@ -66,6 +68,17 @@ DEFINE_double(end_hold, 10.0,
 
 namespace cms {
 namespace {
+
+// One CSV row of a variant's run, kept until the yardstick is known.
+struct Row {
+  std::string variant;
+  double online;
+  TimingStats step, feedback, preparation;
+  double mean_iterations;
+  long fallbacks;
+  double max_limit_violation, horizon_s;
+  int stages;
+};
 
 struct Variant {
   std::string name;
@@ -188,8 +201,8 @@ Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy
 // its preview), and an optimum that knows the signal stops would give up the last seconds' sustained cues
 // for a cheaper end, which no controller without that knowledge could do.
 double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
-                       double t_end, bool* converged, const Trajectory* restart_run = nullptr,
-                       const std::string& restart_name = "") {
+                       double t_end, bool* converged,
+                       const std::vector<std::pair<const Trajectory*, std::string>>& restarts = {}) {
   const Recording held = HoldLastSample(ref.recording, FLAGS_end_hold);
   char hold_tag[32] = "";
   if (FLAGS_end_hold > 0.0) std::snprintf(hold_tag, sizeof(hold_tag), "_hold%g", FLAGS_end_hold);
@@ -220,7 +233,7 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     WriteTrajectory(plan, path);
     std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
   }
-  if (restart_run != nullptr) {
+  for (const auto& [restart_run, restart_name] : restarts) {
     const std::string restart_path = path.substr(0, path.size() - 3) + "_from_" + restart_name + ".h5";
     Trajectory other;
     if (stat(restart_path.c_str(), &st) == 0) {
@@ -284,14 +297,18 @@ int Run() {
       if (!found) throw InputError("--variants: unknown variant '" + name + "' (see --list)");
     }
   }
-  if (!FLAGS_restart_variant.empty()) {
-    const auto it = std::find_if(variants.begin(), variants.end(),
-                                 [](const Variant& v) { return v.name == FLAGS_restart_variant; });
+  // The variants whose runs start the yardstick's further solves run first, in their order.
+  const std::vector<std::string> restart_names = Split(FLAGS_restart_variant);
+  for (std::size_t i = 0; i < restart_names.size(); ++i) {
+    const auto it = std::find_if(variants.begin() + i, variants.end(),
+                                 [&](const Variant& v) { return v.name == restart_names[i]; });
     if (it == variants.end()) {
-      throw InputError("--restart_variant=" + FLAGS_restart_variant + ": not among the variants of this run");
+      throw InputError("--restart_variant=" + FLAGS_restart_variant + ": '" + restart_names[i] +
+                       "' is not among the variants of this run, or is named twice");
     }
-    std::rotate(variants.begin(), it, it + 1);  // the yardstick is made at the first variant's run
+    std::rotate(variants.begin() + i, it, it + 1);
   }
+  const std::size_t restart_count = FLAGS_yardstick_restart ? std::max<std::size_t>(1, restart_names.size()) : 0;
   std::vector<std::pair<ControllerModel, PlantKind>> pairs;
   for (const std::string& pair : Split(FLAGS_pairs)) {
     const auto colon = pair.find(':');
@@ -316,7 +333,11 @@ int Run() {
       const OfflineModel yardstick_model = plant == PlantKind::kIdeal ? OfflineModel::kSm : OfflineModel::kAm;
       double best = 0.0, best48 = 0.0;
       bool have_best = false;
-      for (const Variant& v : variants) {
+      std::vector<Trajectory> restart_runs;  // the runs the yardstick's further starts come from
+      restart_runs.reserve(restart_count);
+      std::vector<Row> pending;              // written once the yardstick is known
+      for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+        const Variant& v = variants[vi];
         CmsParameters p = base;
         ClosedLoopOptions o;
         o.model = model;
@@ -348,10 +369,12 @@ int Run() {
         const Trajectory felt =
             AlignedWithReference(run, PlantSimulator(p, o.plant, p.x_neutral()).delay_samples());
         const double t_end = felt.time(felt.time.size() - 1);
-        if (!have_best) {
+        if (vi < restart_count) restart_runs.push_back(run);
+        if (!have_best && vi + 1 >= restart_count) {
+          std::vector<std::pair<const Trajectory*, std::string>> restarts;
+          for (std::size_t i = 0; i < restart_runs.size(); ++i) restarts.emplace_back(&restart_runs[i], variants[i].name);
           bool converged = true;
-          best = OptimumTracking(base, ref, yardstick_model, 1, t_end, &converged,
-                                 FLAGS_yardstick_restart ? &run : nullptr, v.name);
+          best = OptimumTracking(base, ref, yardstick_model, 1, t_end, &converged, restarts);
           best48 = OptimumTracking(base, ref, yardstick_model, 4, t_end, &converged);
           all_good = all_good && converged;
           have_best = true;
@@ -364,16 +387,23 @@ int Run() {
         const TimingStats pr = ComputeTimingStats(s.preparation_time_s);
         const double mean_iterations =
             s.rti.steps > 0 ? static_cast<double>(s.rti.qp_iteration_total) / s.rti.steps : 0.0;
-        char line[1024];
-        std::snprintf(line, sizeof(line),
-                      "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d\n",
-                      v.name.c_str(), ref.name.c_str(), ToString(model), ToString(plant), online, best,
-                      online / best, best48, online / best48, 1e3 * st.median, 1e3 * st.p99, 1e3 * st.max,
-                      1e3 * fb.p99, 1e3 * pr.p99, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
-                      p.horizon_time(), p.horizon);
-        csv << line << std::flush;
-        std::printf("%s", line);
-        std::fflush(stdout);
+        pending.push_back({v.name, online, st, fb, pr, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
+                           p.horizon_time(), p.horizon});
+        if (have_best) {
+          for (const Row& r : pending) {
+            char line[1024];
+            std::snprintf(line, sizeof(line),
+                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d\n",
+                          r.variant.c_str(), ref.name.c_str(), ToString(model), ToString(plant), r.online, best,
+                          r.online / best, best48, r.online / best48, 1e3 * r.step.median, 1e3 * r.step.p99,
+                          1e3 * r.step.max, 1e3 * r.feedback.p99, 1e3 * r.preparation.p99, r.mean_iterations,
+                          r.fallbacks, r.max_limit_violation, r.horizon_s, r.stages);
+            csv << line << std::flush;
+            std::printf("%s", line);
+          }
+          std::fflush(stdout);
+          pending.clear();
+        }
         if (s.max_limit_violation > 1e-9 || s.rti.fallbacks > 0) all_good = false;
       }
     }

@@ -106,7 +106,29 @@ TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
   EXPECT_EQ(ReadCsv(dir_ + "/study.csv").size(), 2u) << out;
   std::string bad;
   EXPECT_EQ(RunTool("cms_gap_study", common + "--restart_variant=paper", &bad), 2) << bad;
-  EXPECT_NE(bad.find("--restart_variant=paper: not among the variants of this run"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("--restart_variant=paper: 'paper' is not among the variants of this run"), std::string::npos)
+      << bad;
+  bad.clear();
+  EXPECT_EQ(RunTool("cms_gap_study", common + "--restart_variant=default,default", &bad), 2) << bad;
+  EXPECT_NE(bad.find("or is named twice"), std::string::npos) << bad;
+}
+
+// With two restart variants the yardstick is the best of three starts: both further optima are solved
+// (and kept), the variants run in the listed order, and each row has the same yardstick.
+TEST_F(GapStudy, TwoRestartVariantsSolveTheOptimumFromBothRuns) {
+  std::string out;
+  const std::string args = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false "
+                           "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart "
+                           "--custom='levenberg_marquardt = 0.1' --restart_variant=custom,default";
+  ASSERT_EQ(RunTool("cms_gap_study", args, &out), 0) << out;
+  struct stat st;
+  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_default.h5").c_str(), &st), 0) << out;
+  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
+  const auto rows = ReadCsv(dir_ + "/study.csv");
+  ASSERT_EQ(rows.size(), 2u) << out;
+  EXPECT_EQ(rows[0].at("variant"), "custom");
+  EXPECT_EQ(rows[1].at("variant"), "default");
+  EXPECT_EQ(rows[0].at("best_tracking"), rows[1].at("best_tracking"));
 }
 
 }  // namespace
