@@ -67,14 +67,19 @@ class GapStudy : public ::testing::Test {
         << out;
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
+  // The flags every test here shares: the doublet, the default variant, SM on the ideal plant, the
+  // yardsticks in the test's directory, the restart on.
+  std::string CommonArgs() const {
+    return "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false --yardstick_dir=" +
+           dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart ";
+  }
   std::string dir_;
 };
 
 TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondOptimum) {
   std::string out;
-  const std::string args = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false "
-                           "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart "
-                           "--custom='kalman.measurement_noise_q = 1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4'";
+  const std::string args =
+      CommonArgs() + "--custom='kalman.measurement_noise_q = 1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4,1e-4'";
   ASSERT_EQ(RunTool("cms_gap_study", args, &out), 0) << out;
   const auto rows = ReadCsv(dir_ + "/study.csv");
   ASSERT_EQ(rows.size(), 2u) << out;
@@ -96,9 +101,7 @@ TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondO
 
 TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
   std::string out;
-  const std::string common = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false "
-                             "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart "
-                             "--custom='levenberg_marquardt = 0.1' ";
+  const std::string common = CommonArgs() + "--custom='levenberg_marquardt = 0.1' ";
   ASSERT_EQ(RunTool("cms_gap_study", common + "--restart_variant=default", &out), 0) << out;
   struct stat st;
   EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_default.h5").c_str(), &st), 0) << out;
@@ -117,9 +120,7 @@ TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
 // (and kept), the variants run in the listed order, and each row has the same yardstick.
 TEST_F(GapStudy, TwoRestartVariantsSolveTheOptimumFromBothRuns) {
   std::string out;
-  const std::string args = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false "
-                           "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart "
-                           "--custom='levenberg_marquardt = 0.1' --restart_variant=custom,default";
+  const std::string args = CommonArgs() + "--custom='levenberg_marquardt = 0.1' --restart_variant=custom,default";
   ASSERT_EQ(RunTool("cms_gap_study", args, &out), 0) << out;
   struct stat st;
   EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_default.h5").c_str(), &st), 0) << out;
