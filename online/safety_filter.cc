@@ -2,15 +2,39 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cms {
 namespace {
 
-// Largest velocity after the step from which the axis can stop within distance d >= 0 (see header).
+// Largest velocity v+ after the step with which the axis, d >= 0 from its limit before the step, can
+// still stop before the limit at deceleration u_max (see header): the inverse of the distance covered
+// by the step and the braking after it, g(v) = t_s v + D(v), D(v) = t_s sum_{j>=1} max(v - j t_s u_max, 0)
+// (the velocities after each braking step, eq. 5, each held for t_s). On v in
+// [n t_s u_max, (n+1) t_s u_max] g is affine, g(v) = t_s (n+1) (v - t_s u_max n / 2), with slopes
+// growing in n, so g is convex, it is the maximum of these affine pieces, and its inverse is the
+// minimum of theirs: w(d) = min_n [d / (t_s (n+1)) + t_s u_max n / 2]. The minimising n is the piece
+// holding d, n = floor((sqrt(1 + 8 d / (t_s^2 u_max)) - 1) / 2); its neighbours are taken too, so that
+// a rounding of that floor can only lower w (the safe side).
 double BrakingVelocity(double d, double u_max, double ts) {
   if (d <= 0.0) return 0.0;
   if (u_max <= 0.0) return 0.0;
-  return u_max * (-ts + std::sqrt(ts * ts + 2.0 * d / u_max));
+  const double step = ts * u_max;  // velocity lost per sample at full deceleration
+  const double n = std::floor((std::sqrt(1.0 + 8.0 * d / (ts * step)) - 1.0) / 2.0);
+  double w = std::numeric_limits<double>::infinity();
+  for (double k = std::max(0.0, n - 1.0); k <= n + 1.0; k += 1.0) {
+    w = std::min(w, d / (ts * (k + 1.0)) + step * k / 2.0);
+  }
+  return w;
+}
+
+// D(v) above for v >= 0: the distance still covered when braking from velocity v at u_max.
+double StoppingDistance(double v, double u_max, double ts) {
+  if (v <= 0.0) return 0.0;
+  if (u_max <= 0.0) return std::numeric_limits<double>::infinity();
+  const double step = ts * u_max;
+  const double n = std::floor(v / step);
+  return ts * (n * v - step * n * (n + 1.0) / 2.0);
 }
 
 }  // namespace
@@ -55,7 +79,7 @@ bool SafetyFilter::IsRecoverable(const VecX& x, double tolerance) const {
     const double q = x[i], v = x[kNumAxes + i];
     if (q < limits_.q_min[i] - tolerance || q > limits_.q_max[i] + tolerance) return false;
     if (std::abs(v) > limits_.v_max[i] + tolerance) return false;
-    const double stop = v * v / (2.0 * limits_.u_max[i]);
+    const double stop = StoppingDistance(std::abs(v), limits_.u_max[i], sample_time_);
     if (v > 0.0 && q + stop > limits_.q_max[i] + tolerance) return false;
     if (v < 0.0 && q - stop < limits_.q_min[i] - tolerance) return false;
   }

@@ -5,10 +5,13 @@
 //
 // Per axis, with the one-sample dynamics q+ = q + t_s v + t_s^2 u, v+ = v + t_s u (eq. 5):
 //   |u| <= u_max,   |v+| <= v_max,
-//   braking: stopping from v+ at deceleration u_max takes at most v+^2 / (2 u_max) (a bound for the
-//   discrete scheme, whose distance is t_s * sum of the later velocities), so we need
-//   q+ + v+^2 / (2 u_max) <= q_max for v+ >= 0, i.e. v+ <= w(q_max - q) with
-//   w(d) = u_max (-t_s + sqrt(t_s^2 + 2 d / u_max)), and the mirror image for the lower limit.
+//   braking: from v+ >= 0, braking at u_max gives the velocities max(v+ - j t_s u_max, 0), j >= 1, each
+//   held for one sample, so the axis still covers D(v+) = t_s sum_j max(v+ - j t_s u_max, 0) (the
+//   discrete scheme's own distance, below the continuous v+^2 / (2 u_max) by about t_s v+ / 2). We need
+//   q+ + D(v+) <= q_max, i.e. v+ <= w(q_max - q) with w the inverse of g(v) = t_s v + D(v), which is
+//   convex and piecewise affine (safety_filter.cc), and the mirror image for the lower limit. The bound
+//   is exact: from v+ = w(d), full braking stops on the limit. The set of states with q + D(v) <= q_max
+//   is invariant (braking keeps q + D(v) constant), so some admissible acceleration always exists.
 // If the current state is already beyond recovery (a state estimate outside the limits, say), the
 // filter brakes as hard as the acceleration limit allows.
 #pragma once
@@ -42,7 +45,8 @@ class SafetyFilter {
   // is beyond recovery the interval collapses onto the strongest braking.
   void AdmissibleInterval(int axis, double q, double v, double* lo, double* hi) const;
 
-  // True if (q, v) satisfies the limits and can still stop before the position limits.
+  // True if (q, v) satisfies the limits and can still stop before the position limits (q + D(|v|)
+  // within them, D as above).
   bool IsRecoverable(const VecX& x, double tolerance = 1e-9) const;
 
  private:

@@ -289,7 +289,9 @@ TEST(TwoPlans, WithWaitForDistinctMirrorTheSecondPlanStartsOnlyOnAnotherWay) {
       EXPECT_LT(turns[i], half) << "waited at sample " << i << " although the mirror was another way";
     }
     EXPECT_LE(restarts[i] - last_restarts + waits[i] - last_waits, 1) << "sample " << i;
-    if (!started) EXPECT_EQ(two[i], one[i]) << "sample " << i << ": one plan until the first start";
+    if (!started) {
+      EXPECT_EQ(two[i], one[i]) << "sample " << i << ": one plan until the first start";
+    }
     last_restarts = restarts[i];
     last_waits = waits[i];
   }
