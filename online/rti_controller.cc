@@ -117,10 +117,10 @@ RtiController<Model>::RtiController(const CmsParameters& params, const RtiOption
   r_base_.assign(N_, VecU::Zero());
   predicted_reference_.assign(N_ + 1, VecY::Zero());
   // The nodes closer than one stage T: 1 .. (those with stage_offset(k) < m), index 0 unused.
-  int near = 1;
-  while (near <= N_ && params_.stage_offset(near) < m_) ++near;
-  near_lower_.assign(near, VecX::Zero());
-  near_upper_.assign(near, VecX::Zero());
+  near_nodes_ = 1;
+  while (near_nodes_ <= N_ && params_.stage_offset(near_nodes_) < m_) ++near_nodes_;
+  bound_lower_.assign(N_ + 1, VecX::Zero());
+  bound_upper_.assign(N_ + 1, VecX::Zero());
   dq_.assign(N_ + 1, Eigen::Matrix<double, NX, 1>::Zero());
   dr_.assign(N_, VecU::Zero());
   State x0 = State::Zero();
@@ -336,10 +336,8 @@ void RtiController<Model>::Prepare() {
       const double t = tightening(k);
       qp_.x_lower[k].template head<kNx>() = x_min + t * (x_max - x_min) - x.template head<kNx>();
       qp_.x_upper[k].template head<kNx>() = x_max - t * (x_max - x_min) - x.template head<kNx>();
-      if (k < static_cast<int>(near_lower_.size())) {
-        near_lower_[k] = qp_.x_lower[k].template head<kNx>();
-        near_upper_[k] = qp_.x_upper[k].template head<kNx>();
-      }
+      bound_lower_[k] = qp_.x_lower[k].template head<kNx>();
+      bound_upper_[k] = qp_.x_upper[k].template head<kNx>();
     }
   }
   // Terminal stage: l_N = ||x_N - x_hat_N||^2_{W_xN} (eq. 13), |v_N| <= v_max,N.
@@ -356,6 +354,8 @@ void RtiController<Model>::Prepare() {
     hi.tail<kNumAxes>() = hi.tail<kNumAxes>().cwiseMin(lim.v_max_terminal);
     qp_.x_lower[N_].template head<kNx>() = lo - x.template head<kNx>();
     qp_.x_upper[N_].template head<kNx>() = hi - x.template head<kNx>();
+    bound_lower_[N_] = qp_.x_lower[N_].template head<kNx>();
+    bound_upper_[N_] = qp_.x_upper[N_].template head<kNx>();
   }
   qp_.q[N_] = q_base_[N_];
   prepared_ = true;
@@ -369,7 +369,7 @@ bool RtiController<Model>::SolveQp(const State& x0, const std::vector<VecY>& ref
     qp_.r[k].noalias() = r_base_[k] + gain_u_[k] * reference[k];
   }
   qp_.FixInitialState(x0 - x_bar_[0]);  // initial value embedding
-  RelaxNearBoundsForReach(x0);
+  RelaxBoundsForReach(x0);
   if (options_.qp.warm_start != qp::WarmStart::kCold) {
     // The previous solution is already in the working trajectory: the increments start at zero, and
     // (kPrimalDual) the multipliers are the previous step's, unless the plan was replaced since (a
@@ -407,19 +407,28 @@ bool RtiController<Model>::SolveQp(const State& x0, const std::vector<VecY>& ref
 }
 
 template <typename Model>
-void RtiController<Model>::RelaxNearBoundsForReach(const State& x0) {
-  // The state bounds of the nodes closer than one stage T = m t_s (the fine stages' nodes, docs/online.md
-  // "The stage grid"): from x0 at a limit and moving out of it, a bound 12 ms ahead can be out of reach
-  // with |u| <= u_max, and the QP infeasible (at the cabin rail's end 0.6 mm/s outward suffice). Such a
-  // bound is moved to what half the acceleration limit reaches from x0 (the QP keeps an interior); a
-  // bound within reach is kept. The node at T and later ones keep theirs, as on the uniform grid.
+void RtiController<Model>::RelaxBoundsForReach(const State& x0) {
+  // Prepare()'s bounds, then two relaxations where x0 leaves them out of reach, so that the QP stays
+  // feasible whatever the estimate (docs/online.md, "The stage grid"). The safety filter, not these
+  // bounds, keeps the command within the limits.
+  // 1. The nodes closer than one stage T = m t_s (the fine stages' nodes): from x0 at a limit and
+  //    moving out of it, a bound 12 ms ahead can be out of reach with |u| <= u_max (at the cabin rail's
+  //    end 0.6 mm/s outward suffice). Such a bound is moved to what half the acceleration limit surely
+  //    reaches from x0 (the QP keeps an interior); a bound within reach is kept.
+  // 2. Every node: full braking from x0 on the stage grid (u = -v / (m_k t_s) clamped to u_max, rest
+  //    reached at a node) must be within the bounds. It is not when x0 lies beyond the axis' stopping
+  //    curve: the safety filter lets the commanded state brake onto a limit exactly, and the estimate
+  //    can be micrometres past it, or a stage of m_k samples with one u stops later than the samples'
+  //    own braking. There a bound is moved to the braking path, so the QP has at least that solution.
   const AxisLimits& lim = params_.limits;
   const double ts = params_.sample_time;
-  for (int k = 1; k < static_cast<int>(near_lower_.size()); ++k) {
+  for (int k = 1; k <= N_; ++k) {
+    qp_.x_lower[k].template head<kNx>() = bound_lower_[k];
+    qp_.x_upper[k].template head<kNx>() = bound_upper_[k];
+  }
+  for (int k = 1; k < near_nodes_; ++k) {
     auto lower = qp_.x_lower[k].template head<kNx>();
     auto upper = qp_.x_upper[k].template head<kNx>();
-    lower = near_lower_[k];
-    upper = near_upper_[k];
     const double tau = params_.stage_offset(k) * ts;
     const VecX& xb = x_bar_[k].template head<kNx>();
     for (int a = 0; a < kNumAxes; ++a) {
@@ -431,6 +440,25 @@ void RtiController<Model>::RelaxNearBoundsForReach(const State& x0) {
       const int v = kNumAxes + a;
       lower[v] = std::min(lower[v], v0 + half * tau - xb[v]);
       upper[v] = std::max(upper[v], v0 - half * tau - xb[v]);
+    }
+  }
+  for (int a = 0; a < kNumAxes; ++a) {
+    const int iv = kNumAxes + a;
+    const double u_max = lim.u_max[a];
+    double q = x0[a], v = x0[iv];
+    for (int k = 0; k < N_; ++k) {
+      // One stage of eq. (5) with a constant u: q += m t_s v + t_s^2 u m (m + 1) / 2, v += m t_s u.
+      const double m = params_.steps_of_stage(k);
+      const double u = std::clamp(-v / (m * ts), -u_max, u_max);
+      q += m * ts * v + ts * ts * u * m * (m + 1.0) / 2.0;
+      v += m * ts * u;
+      auto lower = qp_.x_lower[k + 1].template head<kNx>();
+      auto upper = qp_.x_upper[k + 1].template head<kNx>();
+      const VecX& xb = x_bar_[k + 1].template head<kNx>();
+      lower[a] = std::min(lower[a], q - xb[a]);
+      upper[a] = std::max(upper[a], q - xb[a]);
+      lower[iv] = std::min(lower[iv], v - xb[iv]);
+      upper[iv] = std::max(upper[iv], v - xb[iv]);
     }
   }
 }
@@ -579,8 +607,8 @@ void RtiController<Model>::SwapPlanWith(RtiController& other) {
   swap(predictor_usable_, other.predictor_usable_);
   swap(x0_predicted_, other.x0_predicted_);
   swap(predicted_reference_, other.predicted_reference_);
-  swap(near_lower_, other.near_lower_);
-  swap(near_upper_, other.near_upper_);
+  swap(bound_lower_, other.bound_lower_);
+  swap(bound_upper_, other.bound_upper_);
   // What describes the prepared QP.
   swap(last_.qp_status, other.last_.qp_status);
   swap(last_.qp_iterations, other.last_.qp_iterations);

@@ -241,7 +241,7 @@ class RtiController {
   RtiCommand Apply(bool accepted, const State& x0_estimate, const VecU& du0);
   void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
   // The bounds of the nodes closer than one stage, relaxed where x0 cannot reach them (SolveQp).
-  void RelaxNearBoundsForReach(const State& x0);
+  void RelaxBoundsForReach(const State& x0);
 
   CmsParameters params_;
   RtiOptions options_;
@@ -276,7 +276,8 @@ class RtiController {
   bool predictor_usable_ = true;     // the solver's last factorisation belongs to it
   State x0_predicted_ = State::Zero();
   std::vector<VecY> predicted_reference_;
-  std::vector<VecX> near_lower_, near_upper_;  // Prepare()'s bounds of the nodes closer than one stage
+  std::vector<VecX> bound_lower_, bound_upper_;  // Prepare()'s state bounds of nodes 1..N, before relaxing
+  int near_nodes_ = 1;  // nodes 1 .. near_nodes_ - 1 are closer than one stage T
   std::vector<Eigen::Matrix<double, NX, 1>> dq_;  // gradient changes for a changed reference
   std::vector<VecU> dr_;
   InjectedFault fault_ = InjectedFault::kNone;

@@ -116,6 +116,31 @@ TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet
   std::printf("gap: default %.4f, paper %.4f\n", default_gap, paper_gap);
 }
 
+// A plan that brakes an axis onto its limit at full deceleration, which the safety filter passes to the
+// sample (docs/online.md, "Safety"): on an 8.64 s horizon the battery's yaw triangle of 1 rad/s, 1 s
+// drives the wrist A5 onto its limit. Every QP solves and no command leaves the limits. Without the
+// QP's bounds giving way along the braking path from the estimate (RtiController), three QPs in a row
+// fail there and the run ends in a fault stop.
+TEST(ClosedLoop, LongHorizonBrakesTheWristOntoItsLimitWithoutAFallback) {
+  CmsParameters p = DefaultParameters();
+  ClosedLoopOptions options;
+  ApplyPreset("default", &p, &options);
+  p.horizon = 132;  // 16 x 12 ms, 56 x 48 ms, 60 x 96 ms
+  p.coarse_stages = 60;
+  options.plant.kind = PlantKind::kIdeal;
+  Recording reference;
+  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
+    if (entry.file_name == "omega_z_triangle_A1_D1.h5") reference = MakeSyntheticSignal(entry.options);
+  }
+  ASSERT_GT(reference.size(), 0) << "no omega_z_triangle_A1_D1 in the battery";
+  ClosedLoopSummary summary;
+  const Trajectory run = RunClosedLoop(p, reference, options, &summary);
+  EXPECT_EQ(summary.rti.fallbacks, 0);
+  EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+  // The case is exercised: A5 comes within a millimetre's worth (1e-3 rad) of its limit.
+  EXPECT_GE(run.q.col(5).maxCoeff(), p.limits.q_max[5] - 1e-3);
+}
+
 // The position encoders' noise (the plant's default 1e-4) is not felt: the run's weighted output error
 // (tracking part of eq. 12, noise-free IMU) with it is that of the run without it to within a tenth of
 // what the filter tuned to the encoders (measurement_noise_q = 1e-4) let through, 3e-4 on this weak

@@ -288,9 +288,12 @@ TEST(ControlCycle, FailedQpDumpReplaysToTheSameStatus) {
   std::filesystem::create_directories(dir);
   ControlCycleOptions options;
   options.qp_dump_directory = dir.string();
+  // The solver itself fails: two interior-point iterations are too few for this QP, whose residuals
+  // then stay above the acceptance threshold. (A wild estimate alone does not make the QP infeasible:
+  // its bounds give way where the estimate puts them out of reach.)
+  options.rti.qp.max_iterations = 2;
   SmControlCycle cycle(p, options, p.x_neutral());
-  // The estimator believes the rail moves at twice its velocity limit: no plan can satisfy the
-  // velocity bound one stage later, so the QP itself fails.
+  // The estimator believes the rail moves at twice its velocity limit: the plan must brake it.
   VecX x = p.x_neutral();
   x[kNumAxes] = 2.0 * p.limits.v_max[0];
   cycle.mutable_kalman().Reset(x);
@@ -312,7 +315,7 @@ TEST(ControlCycle, FailedQpDumpReplaysToTheSameStatus) {
   const qp::OcpQpData data = qp::LoadOcpQpData(path, "/", &stored);
   EXPECT_EQ(stored.status, qp::ToString(out.qp_status));
   const auto replay_qp = qp::FromData<kNx, kNu>(data);
-  qp::RiccatiIpmSolver<kNx, kNu> solver(p.horizon, RtiOptions().qp);
+  qp::RiccatiIpmSolver<kNx, kNu> solver(p.horizon, options.rti.qp);
   qp::OcpQpSolution<kNx, kNu> solution(p.horizon);
   EXPECT_EQ(solver.Solve(replay_qp, &solution), out.qp_status);
   std::filesystem::remove_all(dir);

@@ -139,6 +139,36 @@ TEST(RtiController, FeedbackRefusesAReferenceShorterThanTheStageTimes) {
   EXPECT_EQ(controller.last_step().status, RtiStatus::kOk);
 }
 
+TEST(RtiController, AnEstimatePastTheStoppingCurveKeepsTheQpFeasible) {
+  // The safety filter lets the commanded state brake onto a limit exactly (docs/online.md, "Safety"),
+  // so an estimate can lie micrometres past the axis' stopping curve, where no plan keeps the bound.
+  // The QP's bounds give way along the braking path from the estimate: every QP solves, and the axis
+  // stops within those micrometres of the limit. Axis A2 towards q_min, on the default grid.
+  const CmsParameters p = DefaultParameters();
+  RtiOptions options;
+  options.feedback_phase = FeedbackPhase::kQp;  // the QP in Feedback(), from this very estimate
+  SmRtiController controller(p, options);
+  const std::vector<VecY> reference = RestReference(p);
+  const int a = 2;
+  const double ts = p.sample_time, lost = ts * p.limits.u_max[a], speed = 0.2;
+  double stop = 0.0;  // braking from `speed` at u_max: the velocities after each step, each for t_s (eq. 5)
+  for (double w = speed - lost; w > 0.0; w -= lost) stop += ts * w;
+  constexpr double kPast = 1e-5;
+  VecX x = p.x_neutral();
+  x[a] = p.limits.q_min[a] + stop - kPast;
+  x[kNumAxes + a] = -speed;
+  controller.Reset(x);
+  for (int step = 0; step < 60; ++step) {
+    controller.Prepare();
+    const RtiCommand c = controller.Feedback(x, reference);
+    EXPECT_EQ(controller.last_step().status, RtiStatus::kOk) << "step " << step;
+    x = PlantStep(p, x, c);
+    ASSERT_GE(x[a], p.limits.q_min[a] - kPast - kRoundoffTolerance) << "step " << step;
+  }
+  EXPECT_EQ(controller.summary().fallbacks, 0);
+  EXPECT_NEAR(x[kNumAxes + a], 0.0, lost);  // stopped
+}
+
 TEST(RtiController, TracksAStepInLateralForceAndRecoversFromInjectedFaults) {
   const CmsParameters p = ShortHorizon();
   SmRtiController controller(p);
