@@ -1,5 +1,6 @@
 // scripts/cms_report.py on small hand-made files of every kind (its figures and index page, the same bytes
-// for the same input, exit 2 on bad files, its Table II copy against core/parameters.cc) and cms_table5's
+// for the same input, exit 2 on bad files, its Table II copy against core/parameters.cc),
+// scripts/braking_check.py on a stop onto a limit, and cms_table5's
 // quick mode (every row computed, the noise floor near the plant's noise level, the runs it writes drawn by
 // cms_report).
 #include <gtest/gtest.h>
@@ -221,6 +222,45 @@ std::vector<std::string> RowAfter(const std::string& text, const std::string& he
     return {cells.begin() + 1, cells.end()};
   }
   return {};
+}
+
+// A move of the wrist A5 from rest at +u_max, then braking at u_max onto its upper limit (1e-9 short of
+// it), sample by sample in the model of eq. (5): the safety filter's bound, the discrete stop, passes
+// every command; the continuous distance v^2 / (2 u_max) refuses the braking's start.
+TEST(BrakingCheck, AStopOntoALimitPassesTheDiscreteBoundButNotTheContinuousOne) {
+  const CmsParameters p = DefaultParameters();
+  const int axis = 5;
+  constexpr int kSteps = 60;  // each way: the peak velocity 1.17 rad/s is below v_max
+  const Eigen::Index n = 2 * kSteps + 1;
+  const double ts = p.sample_time, u_max = p.limits.u_max[axis];
+  Trajectory t;
+  t.model = "SM";
+  t.stage_time = ts;
+  t.status = "solved";
+  t.time = Eigen::VectorXd::LinSpaced(n, 0.0, (n - 1) * ts);
+  t.q = p.q_neutral.transpose().replicate(n, 1);
+  t.v = Eigen::MatrixXd::Zero(n, kNumAxes);
+  t.u = Eigen::MatrixXd::Zero(n, kNumAxes);
+  for (Eigen::Index i = 0; i + 1 < n; ++i) {
+    t.u(i, axis) = i < kSteps ? u_max : -u_max;
+    t.v(i + 1, axis) = t.v(i, axis) + ts * t.u(i, axis);
+    t.q(i + 1, axis) = t.q(i, axis) + ts * t.v(i + 1, axis);
+  }
+  t.q.col(axis).array() += p.limits.q_max[axis] - 1e-9 - t.q(n - 1, axis);
+  ASSERT_GE(t.q.col(axis).minCoeff(), p.limits.q_min[axis]);
+  t.y_reference = Eigen::MatrixXd::Zero(n, kNy);
+  t.y_model = t.y_reference;
+  t.numeric_attributes["sample_time"] = ts;
+  const std::string dir = ScratchDir("braking");
+  const std::string file = dir + "/stop.h5";
+  WriteTrajectory(t, file);
+  const CommandResult r = testing::RunProgram(
+      kPython, std::string("'") + CMS_BRAKING_CHECK_SCRIPT + "' --config='" + CMS_DEFAULT_CONFIG + "' '" + file + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("discrete: 0 commands refused"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("continuous: 0 commands refused"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("discrete stop 0 of 1, continuous distance 1 of 1"), std::string::npos) << r.output;
+  fs::remove_all(dir);
 }
 
 TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) {
