@@ -416,10 +416,11 @@ void RtiController<Model>::RelaxBoundsForReach(const State& x0) {
   //    end 0.6 mm/s outward suffice). Such a bound is moved to what half the acceleration limit surely
   //    reaches from x0 (the QP keeps an interior); a bound within reach is kept.
   // 2. Every node: full braking from x0 on the stage grid (u = -v / (m_k t_s) clamped to u_max, rest
-  //    reached at a node) must be within the bounds. It is not when x0 lies beyond the axis' stopping
+  //    reached at a node) must be within the limits. It is not when x0 lies beyond the axis' stopping
   //    curve: the safety filter lets the commanded state brake onto a limit exactly, and the estimate
   //    can be micrometres past it, or a stage of m_k samples with one u stops later than the samples'
-  //    own braking. There a bound is moved to the braking path, so the QP has at least that solution.
+  //    own braking. Where the path leaves a limit, the node's bound is moved to the path, so that
+  //    without tightening (alpha = 0) the QP has at least that solution.
   const AxisLimits& lim = params_.limits;
   const double ts = params_.sample_time;
   for (int k = 1; k <= N_; ++k) {
@@ -452,13 +453,16 @@ void RtiController<Model>::RelaxBoundsForReach(const State& x0) {
       const double u = std::clamp(-v / (m * ts), -u_max, u_max);
       q += m * ts * v + ts * ts * u * m * (m + 1.0) / 2.0;
       v += m * ts * u;
+      // Only where the path leaves the limits themselves: inside them, a bound tightened by eq. (14)
+      // can still be met by a plan that moves back inwards after the stop, and stays as it is.
+      const double v_max = k + 1 == N_ ? std::min(lim.v_max[a], lim.v_max_terminal[a]) : lim.v_max[a];
       auto lower = qp_.x_lower[k + 1].template head<kNx>();
       auto upper = qp_.x_upper[k + 1].template head<kNx>();
       const VecX& xb = x_bar_[k + 1].template head<kNx>();
-      lower[a] = std::min(lower[a], q - xb[a]);
-      upper[a] = std::max(upper[a], q - xb[a]);
-      lower[iv] = std::min(lower[iv], v - xb[iv]);
-      upper[iv] = std::max(upper[iv], v - xb[iv]);
+      if (q < lim.q_min[a]) lower[a] = std::min(lower[a], q - xb[a]);
+      if (q > lim.q_max[a]) upper[a] = std::max(upper[a], q - xb[a]);
+      if (v < -v_max) lower[iv] = std::min(lower[iv], v - xb[iv]);
+      if (v > v_max) upper[iv] = std::max(upper[iv], v - xb[iv]);
     }
   }
 }
