@@ -240,7 +240,8 @@ class RtiController {
   // Applies the accepted solution (plus du0 on u_0) or falls back, then forms the command from x0.
   RtiCommand Apply(bool accepted, const State& x0_estimate, const VecU& du0);
   void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
-  // The bounds of the nodes closer than one stage, relaxed where x0 cannot reach them (SolveQp).
+  // Prepare()'s state bounds, relaxed where x0 cannot reach them (SolveQp): those of the nodes closer
+  // than one stage, and every node's along the path of full braking from x0 where it leaves the limits.
   void RelaxBoundsForReach(const State& x0);
 
   CmsParameters params_;
