@@ -73,12 +73,15 @@ struct CmsParameters {
   double angular_velocity_delay = 0.072;
 
   // docs/model.md, eq. (14) and Sec. III-D (online only). The defaults depart from the paper's
-  // alpha = 0.1 and beta = 1 (docs/online.md, "Presets"; docs/gap.md has the measurements): on the
-  // default grid beta = 1 costs up to 0.04 of gap and the tightening up to 0.16, and the safety
-  // filter, not the tightening, keeps every command within Table II.
+  // alpha = 0.1 and beta = 1 (docs/online.md, "Presets"; docs/gap.md has the measurements): the
+  // tightening costs up to 0.16 of gap, and the safety filter, not the tightening, keeps every command
+  // within Table II. beta = 0.3 damps the Gauss-Newton step enough that one step a cycle does not
+  // overshoot where the reference asks more than the robot can give (with beta = 0.01 the command
+  // alternated from sample to sample there), and less than beta = 1, which lags (docs/gap.md, "The
+  // Levenberg-Marquardt term").
   int tightening_steps = 8;         // N_tight
   double tightening_alpha = 0.0;    // alpha (paper: 0.1)
-  double levenberg_marquardt = 0.01;  // beta (paper: 1)
+  double levenberg_marquardt = 0.3;  // beta (paper: 1)
 
   // The stage length T = m t_s.
   double stage_time() const { return stage_steps * sample_time; }

@@ -27,10 +27,10 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
   }
   const AlternativePlanOptions& a = alternative;
   if (!(a.margin >= 0.0 && a.margin < 1.0) || a.check_interval < 1 || !(a.distinct_wrist > 0.0) ||
-      !std::isfinite(a.distinct_wrist) || !(a.useless_ratio > 1.0)) {
+      !std::isfinite(a.distinct_wrist) || !(a.useless_ratio > 1.0) || !std::isfinite(a.levenberg_marquardt)) {
     if (why) {
       *why = "alternative plan: margin must be in [0, 1), check_interval >= 1, distinct_wrist finite and > 0, "
-             "useless_ratio > 1";
+             "useless_ratio > 1, levenberg_marquardt finite";
     }
     return false;
   }
@@ -138,6 +138,12 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     a.margin = v;
   }
   count("alternative_plan.check_interval", 1, &a.check_interval);
+  const std::string beta = "alternative_plan.levenberg_marquardt";
+  if (config.Has(beta)) {
+    const double v = config.TakeScalar(beta);
+    if (!(v >= 0.0) || !std::isfinite(v)) throw ConfigError(config.Where(beta) + ": key '" + beta + "' must be finite and >= 0");
+    a.levenberg_marquardt = v;
+  }
   positive("alternative_plan.distinct_wrist", &a.distinct_wrist);
   const std::string useless = "alternative_plan.useless_ratio";
   if (config.Has(useless)) {
@@ -147,13 +153,22 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
   }
 }
 
+namespace {
+// The second plan's parameters: the plan's, with its own beta if one is set.
+CmsParameters AlternativeParameters(const CmsParameters& params, const AlternativePlanOptions& a) {
+  CmsParameters p = params;
+  if (a.levenberg_marquardt >= 0.0) p.levenberg_marquardt = a.levenberg_marquardt;
+  return p;
+}
+}  // namespace
+
 template <typename Model>
 ControlCycle<Model>::ControlCycle(const CmsParameters& params, const ControlCycleOptions& options,
                                   const VecX& x_initial)
     : params_(params),
       options_(options),
       controller_(params, options.rti),
-      alternative_(params, options.rti),
+      alternative_(AlternativeParameters(params, options.alternative), options.rti),
       mirror_x_(params.horizon + 1, State::Zero()),
       mirror_u_(params.horizon, VecU::Zero()),
       kalman_(params, options.kalman),
@@ -443,10 +458,12 @@ template <typename Model>
 bool ControlCycle<Model>::Reset(double time) {
   const bool at_neutral = CommandAtNeutral();
   if (supervisor_.Reset(at_neutral, time) == TransitionReason::kNone) return false;
-  // Restart the plan at rest where the robot has been commanded to be.
+  // Restart the plan where the robot has been commanded to be, with the commanded velocity as it is:
+  // hold begins once the command is at rest to rest_velocity_tolerance, not exactly, and a command
+  // state set to rest while the robot still moves would let the next command's acceleration leave
+  // u_max by that velocity / t_s.
   State x0 = controller_.working_states()[0];
   x0.template head<kNx>() = controller_.command_state();
-  x0.template segment<kNumAxes>(kNumAxes).setZero();
   controller_.Reset(x0);
   WaitForWorker();
   alternative_.Reset(x0);

@@ -20,7 +20,7 @@ std::string PresetConfigText(const std::string& name) {
            "coarse_stage_steps = 8\n"
            "tightening_steps = 8\n"
            "tightening_alpha = 0\n"
-           "levenberg_marquardt = 0.01\n"
+           "levenberg_marquardt = 0.3\n"
            "rti.advanced_step = 1\n"
            "rti.max_sqp_iterations = 1\n";
   };
@@ -29,8 +29,10 @@ std::string PresetConfigText(const std::string& name) {
     return graded(20) + "alternative_plan.enabled = 0\n";
   }
   if (name == "two_plans") {
-    // 60 coarse stages (8.64 s) and the second plan on the wrist's mirror way, prepared on the second core.
-    return graded(60) + "alternative_plan.enabled = 1\nalternative_plan.parallel = 1\n";
+    // 60 coarse stages (8.64 s) and the second plan on the wrist's mirror way, prepared on the second core,
+    // with beta = 0.01 while it is the second (docs/gap.md, "The Levenberg-Marquardt term").
+    return graded(60) +
+           "alternative_plan.enabled = 1\nalternative_plan.parallel = 1\nalternative_plan.levenberg_marquardt = 0.01\n";
   }
   if (name == "paper") {
     return "stage_steps = 4\n"

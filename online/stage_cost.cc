@@ -1,5 +1,7 @@
 #include "online/stage_cost.h"
 
+#include <cmath>
+
 #include "core/axis_dynamics.h"
 #include "core/kinematics.h"
 #include "core/vibration.h"
@@ -70,6 +72,23 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& t, OutputSo
   }
   if (count == 0) throw InputError("no trajectory row in the time window");
   return sum / count;
+}
+
+double CommandChatter(const Trajectory& t, int* axis) {
+  const Eigen::Index n = t.u.rows();
+  double worst = 0.0;
+  int worst_axis = 0;
+  for (Eigen::Index j = 0; j < t.u.cols(); ++j) {
+    double sum = 0.0;
+    for (Eigen::Index i = 1; i + 1 < n; ++i) sum += Square((t.u(i + 1, j) - 2.0 * t.u(i, j) + t.u(i - 1, j)) / 4.0);
+    const double rms = n > 2 ? std::sqrt(sum / static_cast<double>(n - 2)) : 0.0;
+    if (rms > worst) {
+      worst = rms;
+      worst_axis = static_cast<int>(j);
+    }
+  }
+  if (axis != nullptr) *axis = worst_axis;
+  return worst;
 }
 
 Trajectory SamplePlanAtSampleTime(const CmsParameters& params, const Trajectory& plan,

@@ -46,6 +46,14 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& trajectory,
                       double t_begin = -std::numeric_limits<double>::infinity(),
                       double t_end = std::numeric_limits<double>::infinity());
 
+// The command's chatter: the largest over the axes of the RMS of (u_{i+1} - 2 u_i + u_{i-1}) / 4 over the
+// rows of /u (m/s^2 or rad/s^2). For u_i = s_i + a (-1)^i about a smooth s it is a: the amplitude of an
+// acceleration that alternates from sample to sample (a period of 2 t_s, 41.7 Hz at 12 ms), which the
+// person feels as vibration and the optimum never makes. A smooth command gives the RMS of its own
+// second difference / 4 (t_s^2 |u''| / 4, about 1e-3 on the test signals). 0 for fewer than 3 rows.
+// *axis (optional) gets the axis (0-based) of the largest.
+double CommandChatter(const Trajectory& trajectory, int* axis = nullptr);
+
 // A plan on the stage grid (an offline solution: rows at t0 + k T, input u_k held over stage k) as
 // the motion the robot would really make, sampled at t_s: K m + 1 rows, states simulated sample by
 // sample (eq. 5), y_model from the plan's model (SM: y of eq. 10; AM: y_v of eq. 16 with w simulated

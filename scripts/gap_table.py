@@ -6,7 +6,8 @@ per (file, variant), and a last line counting the rows within --bound.
 
 Each file's label is its name without .csv; with several variants in a file, LABEL:VARIANT. --summary
 prints instead one row per column: the rows within 1.05, 1.10 and 1.20, the worst gap, the geometric
-mean, the largest step p99 and the horizon.
+mean, the largest step p99, the largest command chatter (column command_chatter, where the files have
+it) and the horizon.
 """
 import math
 import argparse
@@ -21,7 +22,7 @@ def main():
     parser.add_argument("--summary", action="store_true", help="one row per column instead of per reference")
     parser.add_argument("files", nargs="+", help="cms_gap_study CSV files")
     args = parser.parse_args()
-    columns, rows, order, p99, horizon = [], {}, [], {}, {}
+    columns, rows, order, p99, horizon, chatter = [], {}, [], {}, {}, {}
     for path in args.files:
         label = os.path.splitext(os.path.basename(path))[0]
         try:
@@ -43,16 +44,20 @@ def main():
             rows[key][column] = float(r["gap"])
             p99[column] = max(p99.get(column, 0.0), float(r["step_p99_ms"]))
             horizon[column] = r["horizon_s"]
+            if r.get("command_chatter"):
+                chatter[column] = max(chatter.get(column, 0.0), float(r["command_chatter"]))
     if args.summary:
-        print("| column | horizon [s] | within 1.05 | within 1.10 | within 1.20 | worst | geometric mean | step p99 max [ms] |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("| column | horizon [s] | within 1.05 | within 1.10 | within 1.20 | worst | geometric mean | step p99 max [ms] "
+              "| chatter max |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for c in columns:
             gaps = [rows[k][c] for k in order if c in rows[k]]
             n = len(gaps)
             counts = [sum(g <= b for g in gaps) for b in (1.05, 1.10, 1.20)]
             mean = math.exp(sum(math.log(g) for g in gaps) / n)
             print(f"| {c} | {horizon[c]} | " + " | ".join(f"{k} of {n}" for k in counts) +
-                  f" | {max(gaps):.3f} | {mean:.4f} | {p99[c]:.2f} |")
+                  f" | {max(gaps):.3f} | {mean:.4f} | {p99[c]:.2f} | " +
+                  (f"{chatter[c]:.3f} |" if c in chatter else " |"))
         return
     print("| reference | pair | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))

@@ -78,6 +78,7 @@ struct Row {
   long fallbacks;
   double max_limit_violation, horizon_s;
   int stages;
+  double chatter;
 };
 
 struct Variant {
@@ -134,8 +135,9 @@ std::vector<Variant> Variants() {
        "16 x 12 ms, 56 x 48 ms, then 30 x 96 ms (5.76 s), beta = 0.01, alpha = 0"},
       {"uniform_m1_long", "paper", base + "stage_steps = 1\nhorizon = 320\n" + long_keys,
        "320 x 12 ms (3.84 s), beta = 0.01, alpha = 0"},
-      {"default", "default", "", "the default: 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.01, alpha = 0"},
+      {"default", "default", "", "the default: 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
       {"default_beta1", "default", "levenberg_marquardt = 1\n", "the default with the paper's beta = 1"},
+      {"default_beta0.01", "default", "levenberg_marquardt = 0.01\n", "the default with beta = 0.01"},
       {"default_tightened", "default", "tightening_alpha = 0.1\n", "the default with the tightening of eq. (14)"},
       {"default_sqp2", "default", "rti.max_sqp_iterations = 2\n", "the default, two Gauss-Newton iterations when they fit"},
   };
@@ -325,7 +327,7 @@ int Run() {
   if (!csv) throw InputError(FLAGS_out + ": cannot write");
   csv << "variant,reference,model,plant,online_tracking,best_tracking,gap,best48_tracking,gap48,"
          "step_p50_ms,step_p99_ms,step_max_ms,feedback_p99_ms,preparation_p99_ms,mean_qp_iterations,"
-         "fallbacks,max_limit_violation,horizon_s,stages\n";
+         "fallbacks,max_limit_violation,horizon_s,stages,command_chatter\n";
   cli::Progress progress("cms_gap_study");
   bool all_good = true;
   for (const Reference& ref : references) {
@@ -388,23 +390,29 @@ int Run() {
         const double mean_iterations =
             s.rti.steps > 0 ? static_cast<double>(s.rti.qp_iteration_total) / s.rti.steps : 0.0;
         pending.push_back({v.name, online, st, fb, pr, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
-                           p.horizon_time(), p.horizon});
+                           p.horizon_time(), p.horizon, CommandChatter(run)});
         if (have_best) {
           for (const Row& r : pending) {
             char line[1024];
             std::snprintf(line, sizeof(line),
-                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d\n",
+                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d,%.4g\n",
                           r.variant.c_str(), ref.name.c_str(), ToString(model), ToString(plant), r.online, best,
                           r.online / best, best48, r.online / best48, 1e3 * r.step.median, 1e3 * r.step.p99,
                           1e3 * r.step.max, 1e3 * r.feedback.p99, 1e3 * r.preparation.p99, r.mean_iterations,
-                          r.fallbacks, r.max_limit_violation, r.horizon_s, r.stages);
+                          r.fallbacks, r.max_limit_violation, r.horizon_s, r.stages, r.chatter);
             csv << line << std::flush;
             std::printf("%s", line);
           }
           std::fflush(stdout);
           pending.clear();
         }
-        if (s.max_limit_violation > 1e-9 || s.rti.fallbacks > 0) all_good = false;
+        if (s.max_limit_violation > 1e-9 || s.rti.fallbacks > 0) {
+          // The exit status says that some run failed; this line says which.
+          std::fprintf(stderr, "cms_gap_study: %s %s %s/%s: %ld fallbacks, largest limit violation %.3g\n",
+                       v.name.c_str(), ref.name.c_str(), ToString(model), ToString(plant), s.rti.fallbacks,
+                       s.max_limit_violation);
+          all_good = false;
+        }
       }
     }
   }

@@ -94,6 +94,13 @@ TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondO
   EXPECT_GT(custom, 1.1 * def) << "custom " << custom << ", default " << def;
   // Both rows have the same yardstick; the restart's optimum is solved from the first variant's run.
   EXPECT_EQ(by_variant["custom"].at("best_tracking"), by_variant["default"].at("best_tracking"));
+  // The command's chatter (CommandChatter) of each run: a weak signal, a smooth command.
+  for (const auto& row : rows) {
+    ASSERT_EQ(row.count("command_chatter"), 1u) << out;
+    const double chatter = std::stod(row.at("command_chatter"));
+    EXPECT_GE(chatter, 0.0);
+    EXPECT_LT(chatter, 0.02) << row.at("variant");
+  }
   struct stat st;
   EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
   EXPECT_NE(out.find("objective"), std::string::npos) << out;

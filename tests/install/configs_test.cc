@@ -159,6 +159,8 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("alternative_plan.useless_ratio", c.alternative.useless_ratio, e.alternative.useless_ratio, &d);
   Compare("alternative_plan.wait_for_distinct_mirror", c.alternative.wait_for_distinct_mirror,
           e.alternative.wait_for_distinct_mirror, &d);
+  Compare("alternative_plan.levenberg_marquardt", c.alternative.levenberg_marquardt,
+          e.alternative.levenberg_marquardt, &d);
 
   Compare("plant.kind", a.plant.kind, b.plant.kind, &d);
   Compare("plant.imu_force_noise", a.plant.imu_force_noise, b.plant.imu_force_noise, &d);

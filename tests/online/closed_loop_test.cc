@@ -69,51 +69,95 @@ TEST(ClosedLoop, PaperSetupOnTheIdealPlantIsWithinTwentyPercentOfTheOfflineOptim
   EXPECT_GE(online_cost, 0.95 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
 }
 
-// The default's gap to the best achievable motion (docs/gap.md), as cms_gap_study measures it: the
-// tracking part of eq. (12) of the run's IMU (noise-free; the position sensors keep their noise) over
-// that of the optimum on the 12 ms grid, solved on the reference with its last sample held for 10 s
-// and compared over the reference's own samples. The reference: the battery's f_x doublet (4 m/s^2,
-// 1 s; 9 s in all), where the gap study measured 1.01 for the default and 1.56 for the paper's setup.
-TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
-  constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
-  const CmsParameters p = DefaultParameters();
-  Recording reference;
-  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
-    if (entry.file_name == "f_x_doublet_A4_D1.h5") reference = MakeSyntheticSignal(entry.options);
+// The battery's signal `file_name` (cms_signal --battery).
+Recording BatterySignal(const std::string& file_name, double sample_time) {
+  for (const BatteryEntry& entry : PaperBattery(sample_time)) {
+    if (entry.file_name == file_name) return MakeSyntheticSignal(entry.options);
   }
-  ASSERT_GT(reference.size(), 0) << "no f_x_doublet_A4_D1 in the battery";
-  OfflineOptions offline_options;
-  offline_options.stage_steps = 1;
-  CmsParameters offline_params = p;
-  offline_params.stage_steps = 1;
-  const OfflineSolution best = SolveOffline(offline_params, HoldLastSample(reference, 10.0), offline_options);
-  ASSERT_TRUE(Converged(best.summary.status)) << best.summary.BriefReport();
-  const auto gap = [&](const std::string& preset) {
-    CmsParameters pp = p;
+  ADD_FAILURE() << "no " << file_name << " in the battery";
+  return Recording();
+}
+
+// The gap to the best achievable motion (docs/gap.md) as cms_gap_study measures it: the tracking part of
+// eq. (12) of the run's IMU (noise-free; the position sensors keep their noise) over that of the optimum
+// on the 12 ms grid, solved on the reference with its last sample held for 10 s and compared over the
+// reference's own samples. Runs each preset on the ideal plant with SM; checks the limits and the
+// fallbacks of every run.
+class BestAchievable {
+ public:
+  explicit BestAchievable(const Recording& reference) : p_(DefaultParameters()), reference_(reference) {
+    OfflineOptions offline_options;
+    offline_options.stage_steps = 1;
+    CmsParameters offline_params = p_;
+    offline_params.stage_steps = 1;
+    const Recording held = HoldLastSample(reference_, 10.0);
+    const OfflineSolution best = SolveOffline(offline_params, held, offline_options);
+    converged_ = Converged(best.summary.status);
+    EXPECT_TRUE(converged_) << best.summary.BriefReport();
+    Eigen::MatrixXd y_held(held.size(), kNy);
+    y_held << held.specific_force, held.angular_velocity;
+    const Trajectory best_at_ts = SamplePlanAtSampleTime(p_, ToTrajectory(best), y_held);
+    optimum_ = MeanOutputCost(p_, best_at_ts, OutputSource::kModel, -std::numeric_limits<double>::infinity(),
+                              reference_.time(reference_.size() - 1));
+  }
+  bool converged() const { return converged_; }
+  // The preset's gap; *run gets its closed-loop run.
+  double Gap(const std::string& preset, Trajectory* run = nullptr) const {
+    CmsParameters pp = p_;
     ClosedLoopOptions options;
     ApplyPreset(preset, &pp, &options);
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
     ClosedLoopSummary summary;
-    const Trajectory run = RunClosedLoop(pp, reference, options, &summary);
+    const Trajectory r = RunClosedLoop(pp, reference_, options, &summary);
     EXPECT_LE(summary.max_limit_violation, kLimitTolerance) << preset;
     EXPECT_EQ(summary.rti.fallbacks, 0) << preset;
-    const Recording held = HoldLastSample(reference, 10.0);
-    Eigen::MatrixXd y_held(held.size(), kNy);
-    y_held << held.specific_force, held.angular_velocity;
-    const Trajectory best_at_ts = SamplePlanAtSampleTime(p, ToTrajectory(best), y_held);
-    const double t_end = reference.time(reference.size() - 1);
-    const double online = MeanOutputCost(pp, run, OutputSource::kMeasured);
-    const double optimum =
-        MeanOutputCost(p, best_at_ts, OutputSource::kModel, -std::numeric_limits<double>::infinity(), t_end);
-    RecordProperty(preset + "_gap", std::to_string(online / optimum));
-    return online / optimum;
-  };
-  const double default_gap = gap("default"), paper_gap = gap("paper");
+    if (run != nullptr) *run = r;
+    return MeanOutputCost(pp, r, OutputSource::kMeasured) / optimum_;
+  }
+
+ private:
+  CmsParameters p_;
+  Recording reference_;
+  bool converged_ = false;
+  double optimum_ = 0.0;
+};
+
+// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the gap study measured
+// 1.01 for the default and 1.56 for the paper's setup.
+TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
+  constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
+  const BestAchievable best(BatterySignal("f_x_doublet_A4_D1.h5", DefaultParameters().sample_time));
+  ASSERT_TRUE(best.converged());
+  const double default_gap = best.Gap("default"), paper_gap = best.Gap("paper");
+  RecordProperty("default_gap", std::to_string(default_gap));
+  RecordProperty("paper_gap", std::to_string(paper_gap));
   EXPECT_LE(default_gap, kGapBound);
   // The paper's setup is far from it on this signal: the bound tells the setups apart.
   EXPECT_GT(paper_gap, 1.3);
   std::printf("gap: default %.4f, paper %.4f\n", default_gap, paper_gap);
+}
+
+// The battery's vertical doublet (2 m/s^2, 3 s; 11 s in all) asks for more than the robot can give, and
+// a full Gauss-Newton step a cycle overshoots there: with beta = 0.01 the command alternated from
+// sample to sample by up to 2 rad/s^2 on axis 4 (chatter 0.31 rad/s^2, CommandChatter) and the gap was
+// 1.27. The default's Levenberg-Marquardt term damps the step (docs/online.md, "The
+// Levenberg-Marquardt term"): no chatter, and within 1.10 of the best achievable motion.
+TEST(ClosedLoop, DefaultFollowsTheVerticalDoubletWithoutChatter) {
+  constexpr double kGapBound = 1.10;
+  // Ten times the optimum's own second difference here (0.002), a fifteenth of the chatter above.
+  constexpr double kChatterBound = 0.02;
+  const BestAchievable best(BatterySignal("f_z_doublet_A2_D3.h5", DefaultParameters().sample_time));
+  ASSERT_TRUE(best.converged());
+  Trajectory run;
+  const double gap = best.Gap("default", &run);
+  int axis = 0;
+  const double chatter = CommandChatter(run, &axis);
+  RecordProperty("gap", std::to_string(gap));
+  RecordProperty("chatter", std::to_string(chatter));
+  EXPECT_LE(gap, kGapBound);
+  EXPECT_LE(chatter, kChatterBound) << "axis " << axis + 1;
+  std::printf("vertical doublet: gap %.4f, chatter %.4f (axis %d)\n", gap, chatter, axis + 1);
 }
 
 // A plan that brakes an axis onto its limit at full deceleration, which the safety filter passes to the

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -105,6 +106,27 @@ TEST(MeanStageCost, AveragesOverRowsAndWindow) {
   const Trajectory fine = MakeTrajectory(13, 0.003, error);
   const Trajectory coarse = MakeTrajectory(4, 0.012, error);
   EXPECT_NEAR(MeanStageCost(p, fine, p.x_neutral()), MeanStageCost(p, coarse, p.x_neutral()), kExact);
+}
+
+TEST(CommandChatter, IsTheAmplitudeOfAnAlternatingAcceleration) {
+  Trajectory t = MakeTrajectory(200, 0.012, VecY::Zero());
+  // Axis 2: a ramp (zero second difference) plus 0.3 (-1)^i; axis 5: 0.1 (-1)^i; the rest at 0.
+  for (Eigen::Index i = 0; i < t.u.rows(); ++i) {
+    const double sign = i % 2 == 0 ? 1.0 : -1.0;
+    t.u(i, 1) = 0.01 * static_cast<double>(i) + 0.3 * sign;
+    t.u(i, 4) = 0.1 * sign;
+  }
+  int axis = -1;
+  EXPECT_NEAR(CommandChatter(t, &axis), 0.3, kExact);
+  EXPECT_EQ(axis, 1);
+  // A smooth command, u = sin(2 pi t): its second difference / 4 is at most (2 pi t_s)^2 / 4.
+  for (Eigen::Index i = 0; i < t.u.rows(); ++i) {
+    t.u.row(i).setConstant(std::sin(2.0 * M_PI * 0.012 * static_cast<double>(i)));
+  }
+  EXPECT_LT(CommandChatter(t), 4.0 * M_PI * M_PI * 0.012 * 0.012 / 4.0);
+  EXPECT_GT(CommandChatter(t), 0.0);
+  // Fewer than three rows: no second difference.
+  EXPECT_EQ(CommandChatter(MakeTrajectory(2, 0.012, VecY::Zero())), 0.0);
 }
 
 using RunResult = cms::testing::CommandResult;

@@ -393,6 +393,57 @@ TEST(FaultTolerance, SoakOfAMillionCyclesWithRandomFaultsNeverLeavesTheLimits) {
   EXPECT_GT(resets, 10);  // the faults did stop the robot, and it started up again
 }
 
+// A reset in the first cycle of fault_hold: the fault stop ends once the command is at rest to
+// cycle.rest_velocity_tolerance, not exactly, so the command may still move. Reset() keeps that
+// velocity, and the commands after it stay within u_max as the plant makes them. (With the velocity set
+// to rest, the next command's acceleration as the robot makes it was off by that velocity / t_s: the
+// soak above left u_max by 2.3e-5 rad/s^2.)
+TEST(FaultTolerance, AResetRightAfterAFaultStopKeepsTheCommandedVelocity) {
+  CmsParameters p = DefaultParameters();
+  p.horizon = 4;
+  p.fine_stages = p.coarse_stages = 0;
+  ControlCycleOptions options;
+  options.rest_velocity_tolerance = 0.05;  // a coarse rest: hold begins with the command still moving
+  SmControlCycle cycle(p, options, p.x_neutral());
+  PlantOptions plant_options;
+  plant_options.position_noise = plant_options.velocity_noise = 0.0;
+  PlantSimulator plant(p, plant_options, p.x_neutral());
+  std::vector<VecY> preview(p.horizon + 1);
+  CycleInput in;
+  in.preview = &preview;
+  double worst = -1.0;
+  bool reset_done = false;
+  VecX command_before = VecX::Zero();
+  constexpr int kSteps = 600;
+  for (int i = 0; i < kSteps; ++i) {
+    const double t = i * p.sample_time;
+    for (int k = 0; k <= p.horizon; ++k) {
+      const double tk = t + k * p.stage_time();
+      preview[k] << 3.0 * std::sin(1.1 * tk), 0.0, -9.81, 0.0, 0.0, 0.4 * std::sin(0.9 * tk);
+    }
+    // QP failures from 1.5 s on until the fault stop.
+    if (t >= 1.5 && !reset_done) cycle.controller().InjectFault(InjectedFault::kQpFailure);
+    cycle.Prepare();
+    const PlantMeasurement m = plant.Measure();
+    in.time = t;
+    in.q_measured = m.q;
+    in.v_measured_axes_0_7 = m.v_axes_0_7;
+    const CycleOutput out = cycle.Step(in);
+    const VecU u = plant.Step(out.command.increment);
+    for (int a = 0; a < kNumAxes; ++a) worst = std::max(worst, std::abs(u[a]) - p.limits.u_max[a]);
+    if (!reset_done && cycle.supervisor().state() == SupervisorState::kFaultHold) {
+      command_before = cycle.controller().command_state();
+      ASSERT_TRUE(cycle.Reset(t));
+      reset_done = true;
+      EXPECT_EQ(cycle.controller().command_state(), command_before);
+    }
+  }
+  ASSERT_TRUE(reset_done) << "no fault stop";
+  // The case this test is about: the command was not at rest when the stop ended.
+  EXPECT_GT(command_before.tail<kNumAxes>().cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LE(worst, kLimitTolerance);
+}
+
 // ---- cms_online ------------------------------------------------------------------------------
 
 testing::CommandResult RunOnline(const std::string& args) {

@@ -134,7 +134,7 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   ConfigFile config = ConfigFile::Parse(
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
       "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
-      "alternative_plan.wait_for_distinct_mirror = 0\n",
+      "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
@@ -145,13 +145,14 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
   EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
   EXPECT_FALSE(o.alternative.wait_for_distinct_mirror);  // its default is 1
+  EXPECT_DOUBLE_EQ(o.alternative.levenberg_marquardt, 0.05);
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.parallel = 0.5",
                                 "alternative_plan.wait_for_distinct_mirror = -1",
                                 "alternative_plan.margin = 1",
                                 "alternative_plan.check_interval = 0", "alternative_plan.distinct_wrist = 0",
-                                "alternative_plan.useless_ratio = 1"}) {
+                                "alternative_plan.useless_ratio = 1", "alternative_plan.levenberg_marquardt = -1"}) {
     ControlCycleOptions other;
     ConfigFile c = ConfigFile::Parse(bad + "\n", "test");
     try {
@@ -160,6 +161,20 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
     } catch (const ConfigError& e) {
       EXPECT_NE(std::string(e.what()).find(bad.substr(0, bad.find(' '))), std::string::npos) << e.what();
     }
+  }
+  // The second plan's controller has its own beta, the plan's keeps the plan's.
+  {
+    CmsParameters p = DefaultParameters();
+    p.horizon = 20;
+    p.fine_stages = p.coarse_stages = 0;
+    ControlCycleOptions two;
+    two.alternative.enabled = true;
+    ControlCycle<PlainStageModel> cycle(p, two, p.x_neutral());
+    EXPECT_EQ(cycle.controller().params().levenberg_marquardt, p.levenberg_marquardt);
+    EXPECT_EQ(cycle.alternative().params().levenberg_marquardt, two.alternative.levenberg_marquardt);
+    two.alternative.levenberg_marquardt = -1.0;  // the plan's own
+    ControlCycle<PlainStageModel> same(p, two, p.x_neutral());
+    EXPECT_EQ(same.alternative().params().levenberg_marquardt, p.levenberg_marquardt);
   }
   // It needs the advanced step: the paper's RTI has no prepared QP to compare.
   o.rti.feedback_phase = FeedbackPhase::kQp;

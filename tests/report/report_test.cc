@@ -263,6 +263,39 @@ TEST(BrakingCheck, AStopOntoALimitPassesTheDiscreteBoundButNotTheContinuousOne) 
   fs::remove_all(dir);
 }
 
+// gap_table.py --summary on two cms_gap_study files: one with two variants (labelled FILE:VARIANT), one
+// older file without the command_chatter column (its chatter cell stays empty).
+TEST(GapTable, SummaryCountsTheGapsAndTakesTheLargestChatter) {
+  const std::string dir = ScratchDir("gap_table");
+  const std::string header =
+      "variant,reference,model,plant,gap,step_p99_ms,horizon_s";
+  {
+    std::ofstream a(dir + "/a.csv");
+    a << header << ",command_chatter\n"
+      << "default,r1,SM,ideal,1.04,2.0,4.800,0.30\n"
+      << "custom,r1,SM,ideal,1.00,3.0,8.640,0.01\n"
+      << "default,r2,SM,ideal,1.25,2.5,4.800,0.02\n"
+      << "custom,r2,SM,ideal,1.08,3.5,8.640,0.03\n";
+    std::ofstream b(dir + "/b.csv");
+    b << header << "\n"
+      << "default,r1,SM,ideal,1.15,1.0,4.800\n"
+      << "default,r2,SM,ideal,1.15,1.5,4.800\n";
+  }
+  const CommandResult r = testing::RunProgram(
+      kPython, std::string("'") + CMS_GAP_TABLE_SCRIPT + "' --summary '" + dir + "/a.csv' '" + dir + "/b.csv'");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  // within 1.05 / 1.10 / 1.20, worst, geometric mean, step p99 max, chatter max.
+  EXPECT_NE(r.output.find("| a:default | 4.800 | 1 of 2 | 1 of 2 | 1 of 2 | 1.250 | 1.1402 | 2.50 | 0.300 |"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("| a:custom | 8.640 | 1 of 2 | 2 of 2 | 2 of 2 | 1.080 | 1.0392 | 3.50 | 0.030 |"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("| b | 4.800 | 0 of 2 | 0 of 2 | 2 of 2 | 1.150 | 1.1500 | 1.50 |  |"), std::string::npos)
+      << r.output;
+  fs::remove_all(dir);
+}
+
 TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) {
   const std::string dir = ScratchDir("table5_beside");
   const std::string md = dir + "/page.md";
