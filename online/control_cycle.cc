@@ -141,7 +141,9 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
   const std::string beta = "alternative_plan.levenberg_marquardt";
   if (config.Has(beta)) {
     const double v = config.TakeScalar(beta);
-    if (!(v >= 0.0) || !std::isfinite(v)) throw ConfigError(config.Where(beta) + ": key '" + beta + "' must be finite and >= 0");
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw ConfigError(config.Where(beta) + ": key '" + beta + "' must be finite and >= 0");
+    }
     a.levenberg_marquardt = v;
   }
   positive("alternative_plan.distinct_wrist", &a.distinct_wrist);

@@ -63,8 +63,8 @@ struct AlternativePlanOptions {
   bool wait_for_distinct_mirror = true;
   // The Levenberg-Marquardt term beta of the second plan while it is the second (in its QP's R_k, as
   // levenberg_marquardt is the plan's); < 0: the plan's own. An exchange swaps the plans, not the
-  // controllers: the plan sent to the robot is prepared with the plan's beta. Undamped, a plan started
-  // on the mirror way reaches its way in fewer cycles (docs/gap.md, "The Levenberg-Marquardt term").
+  // controllers: the plan sent to the robot is prepared with the plan's beta. Damped like the plan, the
+  // second plan found the other way less often (docs/gap.md, "The Levenberg-Marquardt term").
   double levenberg_marquardt = 0.01;
 };
 
@@ -100,7 +100,8 @@ struct ControlCycleOptions {
 // qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.parallel
 // (0 or 1), alternative_plan.wait_for_distinct_mirror (0 or 1), alternative_plan.margin
 // ([0, 1)), alternative_plan.check_interval (samples), alternative_plan.distinct_wrist (rad),
-// alternative_plan.useless_ratio (> 1), alternative_plan.levenberg_marquardt (>= 0). Throws ConfigError naming the key.
+// alternative_plan.useless_ratio (> 1), alternative_plan.levenberg_marquardt (>= 0). Throws ConfigError
+// naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
 
 struct CycleInput {
@@ -152,8 +153,8 @@ class ControlCycle {
   void EndOfReference(double time) { supervisor_.OnEndOfReference(time); }
   // Explicit recovery from hold or fault_hold: the plan restarts from the commanded state (with its
   // velocity, at most cycle.rest_velocity_tolerance in hold, kept so that the next command is filtered
-  // from where the robot moves), and
-  // the supervisor enters startup (or cueing at x_neut). False if the supervisor is in another state.
+  // from where the robot moves), and the supervisor enters startup (or cueing at x_neut). False if the
+  // supervisor is in another state.
   bool Reset(double time);
 
   // Writes the kept failed QP, if any; returns its path, or "" if none was pending. Allocates.

@@ -396,8 +396,8 @@ TEST(FaultTolerance, SoakOfAMillionCyclesWithRandomFaultsNeverLeavesTheLimits) {
 // A reset in the first cycle of fault_hold: the fault stop ends once the command is at rest to
 // cycle.rest_velocity_tolerance, not exactly, so the command may still move. Reset() keeps that
 // velocity, and the commands after it stay within u_max as the plant makes them. (With the velocity set
-// to rest, the next command's acceleration as the robot makes it was off by that velocity / t_s: the
-// soak above left u_max by 2.3e-5 rad/s^2.)
+// to rest, the next command's acceleration as the robot makes it is off by that velocity / t_s, 3 rad/s^2
+// with this tolerance.)
 TEST(FaultTolerance, AResetRightAfterAFaultStopKeepsTheCommandedVelocity) {
   CmsParameters p = DefaultParameters();
   p.horizon = 4;
