@@ -14,8 +14,9 @@
 // sample held for --end_hold seconds (10 by default), and kept in --yardstick_dir as
 // <reference>_<model>_m<steps>_hold<seconds>.h5. With --yardstick_restart the 12 ms optimum is solved
 // again from the closed-loop run of each variant of --restart_variant (the first variant if none), and
-// the one with the lowest objective of eq. (11) is the yardstick (each cached as ..._from_<variant>.h5:
-// a solution of the same offline problem, whatever run it started from; docs/gap.md, "Local optima"). --runs_dir
+// the one with the lowest objective of eq. (11) is the yardstick (each cached as
+// ..._from_<variant>_<fingerprint of the run>.h5: a solution of the same offline problem, whatever run it
+// started from, solved again when the run changes; docs/gap.md, "Local optima"). --runs_dir
 // keeps every run. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a run left the
 // limits or fell back, 2 bad input.
 #include <gflags/gflags.h>
@@ -24,6 +25,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -197,6 +199,22 @@ Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy
   return out;
 }
 
+// A fingerprint of a closed-loop run (64-bit FNV-1a over the bytes of its q, v and u), 16 hex digits: a
+// restart's optimum is cached per run, so that a variant whose run changed (a new default, other keys
+// under the name custom) is solved again rather than given an optimum started from another run.
+std::string RunFingerprint(const Trajectory& run) {
+  std::uint64_t hash = 14695981039346656037ull;
+  for (const Eigen::MatrixXd* m : {&run.q, &run.v, &run.u}) {
+    const auto* bytes = reinterpret_cast<const unsigned char*>(m->data());
+    for (std::size_t i = 0; i < sizeof(double) * static_cast<std::size_t>(m->size()); ++i) {
+      hash = (hash ^ bytes[i]) * 1099511628211ull;
+    }
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(hash));
+  return hex;
+}
+
 // The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model,
 // over the samples up to t_end. The optimum is of the reference with its last sample held for
 // --end_hold seconds: the closed loop's controller assumes that the last sample continues (it holds it in
@@ -236,7 +254,8 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
     std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
   }
   for (const auto& [restart_run, restart_name] : restarts) {
-    const std::string restart_path = path.substr(0, path.size() - 3) + "_from_" + restart_name + ".h5";
+    const std::string restart_path =
+        path.substr(0, path.size() - 3) + "_from_" + restart_name + "_" + RunFingerprint(*restart_run) + ".h5";
     Trajectory other;
     if (stat(restart_path.c_str(), &st) == 0) {
       other = ReadTrajectory(restart_path);

@@ -1,7 +1,6 @@
 // cms_gap_study (experiments/online/gap_study.cc, docs/gap.md) on a short reference: a variant's filter
 // keys reach its closed loop, and --yardstick_restart keeps a second 12 ms optimum, started from the run.
 #include <gtest/gtest.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -73,6 +72,20 @@ class GapStudy : public ::testing::Test {
     return "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false --yardstick_dir=" +
            dir_ + "/yardsticks --out=" + dir_ + "/study.csv --yardstick_restart ";
   }
+  // How many optima started from `variant`'s runs the yardstick cache holds (one per distinct run:
+  // ..._from_<variant>_<16 hex digits>.h5).
+  int RestartsFrom(const std::string& variant) const {
+    const std::string prefix = "fz_sm_m1_hold10_from_" + variant + "_";
+    int count = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir_ + "/yardsticks")) {
+      const std::string name = entry.path().filename().string();
+      if (name.size() == prefix.size() + 16 + 3 && name.compare(0, prefix.size(), prefix) == 0 &&
+          name.compare(name.size() - 3, 3, ".h5") == 0) {
+        ++count;
+      }
+    }
+    return count;
+  }
   std::string dir_;
 };
 
@@ -101,8 +114,7 @@ TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondO
     EXPECT_GE(chatter, 0.0);
     EXPECT_LT(chatter, 0.02) << row.at("variant");
   }
-  struct stat st;
-  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
+  EXPECT_EQ(RestartsFrom("custom"), 1) << out;
   EXPECT_NE(out.find("objective"), std::string::npos) << out;
 }
 
@@ -110,9 +122,8 @@ TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
   std::string out;
   const std::string common = CommonArgs() + "--custom='levenberg_marquardt = 0.1' ";
   ASSERT_EQ(RunTool("cms_gap_study", common + "--restart_variant=default", &out), 0) << out;
-  struct stat st;
-  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_default.h5").c_str(), &st), 0) << out;
-  EXPECT_NE(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
+  EXPECT_EQ(RestartsFrom("default"), 1) << out;
+  EXPECT_EQ(RestartsFrom("custom"), 0) << out;
   EXPECT_EQ(ReadCsv(dir_ + "/study.csv").size(), 2u) << out;
   std::string bad;
   EXPECT_EQ(RunTool("cms_gap_study", common + "--restart_variant=paper", &bad), 2) << bad;
@@ -129,14 +140,39 @@ TEST_F(GapStudy, TwoRestartVariantsSolveTheOptimumFromBothRuns) {
   std::string out;
   const std::string args = CommonArgs() + "--custom='levenberg_marquardt = 0.1' --restart_variant=custom,default";
   ASSERT_EQ(RunTool("cms_gap_study", args, &out), 0) << out;
-  struct stat st;
-  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_default.h5").c_str(), &st), 0) << out;
-  EXPECT_EQ(::stat((dir_ + "/yardsticks/fz_sm_m1_hold10_from_custom.h5").c_str(), &st), 0) << out;
+  EXPECT_EQ(RestartsFrom("default"), 1) << out;
+  EXPECT_EQ(RestartsFrom("custom"), 1) << out;
   const auto rows = ReadCsv(dir_ + "/study.csv");
   ASSERT_EQ(rows.size(), 2u) << out;
   EXPECT_EQ(rows[0].at("variant"), "custom");
   EXPECT_EQ(rows[1].at("variant"), "default");
   EXPECT_EQ(rows[0].at("best_tracking"), rows[1].at("best_tracking"));
+}
+
+// The restart's optimum is cached per run, not per variant name: the same variant run again reuses it
+// (the same yardstick), the same name with other keys (another run) is solved again.
+TEST_F(GapStudy, ARestartIsSolvedAgainWhenTheRunChanges) {
+  std::string out;
+  ASSERT_EQ(RunTool("cms_gap_study", CommonArgs() + "--custom='levenberg_marquardt = 0.1' --restart_variant=custom", &out),
+            0)
+      << out;
+  const auto first = ReadCsv(dir_ + "/study.csv");
+  ASSERT_EQ(RestartsFrom("custom"), 1) << out;
+  out.clear();
+  ASSERT_EQ(RunTool("cms_gap_study", CommonArgs() + "--custom='levenberg_marquardt = 0.1' --restart_variant=custom", &out),
+            0)
+      << out;
+  EXPECT_EQ(RestartsFrom("custom"), 1) << out;
+  EXPECT_EQ(out.find("_from_custom_"), std::string::npos) << "solved again from the same run: " << out;
+  const auto again = ReadCsv(dir_ + "/study.csv");
+  ASSERT_EQ(again.size(), first.size()) << out;
+  for (std::size_t i = 0; i < first.size(); ++i) EXPECT_EQ(again[i].at("best_tracking"), first[i].at("best_tracking"));
+  out.clear();
+  ASSERT_EQ(RunTool("cms_gap_study", CommonArgs() + "--custom='levenberg_marquardt = 1' --restart_variant=custom", &out),
+            0)
+      << out;
+  EXPECT_EQ(RestartsFrom("custom"), 2) << out;
+  EXPECT_NE(out.find("_from_custom_"), std::string::npos) << out;
 }
 
 }  // namespace
