@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Levers on top of the default, measured on many maneuvers (docs/gap.md, "The levers on 55 maneuvers"):
+# each setup below against the default on the 55 maneuvers of docs/gap.md, "The horizon on 55 maneuvers"
+# (the paper's 48 test signals and the double lane change at 40-100 km/h), then on the 12 maneuvers that
+# no choice was made on (experiments/two_plans_study.sh, part 2), SM on the ideal plant, each against
+# the better of two 12 ms optima (cms_offline's start and the default's run). Writes OUT_DIR/levers55.md
+# and OUT_DIR/levers_fresh.md (scripts/gap_table.py --summary) and the gaps per maneuver beside them.
+# The setups:
+#   terminal_velocity  Table III's terminal velocity weight 10 -> 1 with |v_N| <= v_max
+#   sqp2, sqp3         two and three Gauss-Newton iterations a cycle, time for all
+#   two_plans48, two_plans62, two_plans72, two_plans86
+#                      two plans (docs/online.md, "Two plans") on 4.8 s (the default's grid), 6.24 s,
+#                      7.20 s and 8.64 s (--preset=two_plans) horizons, the second plan on one thread
+# The gaps do not depend on the machine's load; the step times do.
+# Usage: bash experiments/gap_levers55.sh [OUT_DIR]
+# Needs a build (bash scripts/setup.sh); the optima are solved once and kept in OUT_DIR/yardsticks and
+# OUT_DIR/yardsticks_fresh (the first the same cache as experiments/gap_horizon_sweep.sh with that OUT_DIR).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-out/gap_levers55}
+bin=build/bin
+mkdir -p "$out/refs/fresh"
+[ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
+battery55="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
+fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
+       omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2 f_z:doublet:1.5:2)
+fresh12=""
+for f in "${fresh[@]}"; do
+  IFS=: read -r channel shape amplitude duration <<< "$f"
+  file="$out/refs/fresh/${channel}_${shape}_A${amplitude}_D${duration}.h5"
+  [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
+    --duration="$duration" --out="$file" > /dev/null
+  fresh12="$fresh12$file,"
+done
+fresh12="${fresh12}dlc:45,dlc:65,dlc:85"
+terminal="v_max_terminal = 1.47, 1.18, 0.975, 1.18, 1.3, 1.3, 2.053, 0.01;w_v_terminal = 1, 1, 1, 1, 1, 1, 1, 5000"
+two="alternative_plan.enabled = 1"
+setups=(
+  "terminal_velocity|$terminal"
+  "sqp2|rti.max_sqp_iterations = 2;rti.preparation_budget = 10"
+  "sqp3|rti.max_sqp_iterations = 3;rti.preparation_budget = 10"
+  "two_plans48|$two"
+  "two_plans62|horizon = 107;coarse_stages = 35;$two"
+  "two_plans72|horizon = 117;coarse_stages = 45;$two"
+  "two_plans86|horizon = 132;coarse_stages = 60;$two"
+)
+for set in 55 fresh; do
+  references=$battery55; yardsticks="$out/yardsticks"
+  [ "$set" = 55 ] || { references=$fresh12; yardsticks="$out/yardsticks_fresh"; }
+  files=()
+  for s in "${setups[@]}"; do
+    name=${s%%|*}
+    if ! "$bin/cms_gap_study" --references="$references" --variants=default --custom="${s#*|}" --pairs=sm:ideal \
+        --yardstick_restart --restart_variant=default --yardstick_dir="$yardsticks" --out="$out/${set}_$name.csv" \
+        --progress=false > "$out/${set}_$name.log"; then
+      echo "gap_levers55: $name on the $set had a fallback, a limit violation or an optimum that did not" \
+           "converge (its rows are in $out/${set}_$name.csv; cms_gap_study's messages above)" >&2
+    fi
+    files+=("$out/${set}_$name.csv")
+  done
+  summary=levers55; [ "$set" = 55 ] || summary=levers_fresh
+  /usr/bin/python3 scripts/gap_table.py --summary "${files[@]}" > "$out/$summary.md"
+  /usr/bin/python3 scripts/gap_table.py "${files[@]}" > "$out/${summary}_by_reference.md"
+done
+echo "wrote $out/levers55.md and $out/levers_fresh.md"
