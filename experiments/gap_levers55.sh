@@ -6,6 +6,8 @@
 # the better of two 12 ms optima (cms_offline's start and the default's run). Writes OUT_DIR/levers55.md
 # and OUT_DIR/levers_fresh.md (scripts/gap_table.py --summary) and the gaps per maneuver beside them.
 # The setups:
+#   fine32, fine48, fine64
+#                      32, 48 and 64 stages of 12 ms first (the default 16), the same 4.8 s
 #   terminal_velocity  Table III's terminal velocity weight 10 -> 1 with |v_N| <= v_max
 #   sqp2, sqp3         two and three Gauss-Newton iterations a cycle, time for all
 #   two_plans48, two_plans62, two_plans72, two_plans86
@@ -36,6 +38,9 @@ fresh12="${fresh12}dlc:45,dlc:65,dlc:85"
 terminal="v_max_terminal = 1.47, 1.18, 0.975, 1.18, 1.3, 1.3, 2.053, 0.01;w_v_terminal = 1, 1, 1, 1, 1, 1, 1, 5000"
 two="alternative_plan.enabled = 1"
 setups=(
+  "fine32|fine_stages = 32;horizon = 104"
+  "fine48|fine_stages = 48;horizon = 116"
+  "fine64|fine_stages = 64;horizon = 128"
   "terminal_velocity|$terminal"
   "sqp2|rti.max_sqp_iterations = 2;rti.preparation_budget = 10"
   "sqp3|rti.max_sqp_iterations = 3;rti.preparation_budget = 10"
