@@ -13,13 +13,17 @@
 #   two_plans48, two_plans62, two_plans72, two_plans86
 #                      two plans (docs/online.md, "Two plans") on 4.8 s (the default's grid), 6.24 s,
 #                      7.20 s and 8.64 s (--preset=two_plans) horizons, the second plan on one thread
+#   two_plans86_fine48 two plans on 8.64 s with 48 stages of 12 ms first
 # The gaps do not depend on the machine's load; the step times do.
-# Usage: bash experiments/gap_levers55.sh [OUT_DIR]
+# Usage: bash experiments/gap_levers55.sh [OUT_DIR [SETUP ...]] (default: every setup; the tables cover
+# every setup whose CSVs are in OUT_DIR)
 # Needs a build (bash scripts/setup.sh); the optima are solved once and kept in OUT_DIR/yardsticks and
 # OUT_DIR/yardsticks_fresh (the first the same cache as experiments/gap_horizon_sweep.sh with that OUT_DIR).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out/gap_levers55}
+shift || true
+only=" $* "
 bin=build/bin
 mkdir -p "$out/refs/fresh"
 [ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
@@ -48,6 +52,7 @@ setups=(
   "two_plans62|horizon = 107;coarse_stages = 35;$two"
   "two_plans72|horizon = 117;coarse_stages = 45;$two"
   "two_plans86|horizon = 132;coarse_stages = 60;$two"
+  "two_plans86_fine48|fine_stages = 48;horizon = 156;coarse_stages = 60;$two"
 )
 for set in 55 fresh; do
   references=$battery55; yardsticks="$out/yardsticks"
@@ -55,6 +60,10 @@ for set in 55 fresh; do
   files=()
   for s in "${setups[@]}"; do
     name=${s%%|*}
+    if [ "$only" != "  " ] && [[ "$only" != *" $name "* ]]; then
+      [ -f "$out/${set}_$name.csv" ] && files+=("$out/${set}_$name.csv")
+      continue
+    fi
     if ! "$bin/cms_gap_study" --references="$references" --variants=default --custom="${s#*|}" --pairs=sm:ideal \
         --yardstick_restart --restart_variant=default --yardstick_dir="$yardsticks" --out="$out/${set}_$name.csv" \
         --progress=false > "$out/${set}_$name.log"; then
