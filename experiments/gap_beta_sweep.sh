@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The Levenberg-Marquardt term beta against the Gauss-Newton step's overshoot (docs/gap.md, "The
-# Levenberg-Marquardt term"): the default's grid (4.8 s) and the 8.64 s horizon with two plans, each with
+# Levenberg-Marquardt term"): one plan's (--preset=one_plan) grid (4.8 s) and the 8.64 s horizon with two plans, each with
 # the betas given, on the 55 maneuvers of docs/gap.md, "The horizon on 55 maneuvers" (the paper's 48
 # test signals and the double lane change at 40-100 km/h), SM on the ideal plant, each against the
-# better of two 12 ms optima (cms_offline's start and the default's run). Writes one CSV per setup
-# (with the default's own rows beside, and the command's chatter, CommandChatter), OUT_DIR/beta.md
+# better of two 12 ms optima (cms_offline's start and one plan's run). Writes one CSV per setup
+# (with one plan's own rows beside, and the command's chatter, CommandChatter), OUT_DIR/beta.md
 # (scripts/gap_table.py --summary) and OUT_DIR/beta_by_reference.md. The gaps do not depend on the
 # machine's load.
 # Usage: bash experiments/gap_beta_sweep.sh [OUT_DIR] [BETA ...] (default: 0.01 0.03 0.1 0.3 1)
@@ -21,8 +21,8 @@ mkdir -p "$out/refs"
 references="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
 files=()
 run() {  # NAME KEYS
-  if ! "$bin/cms_gap_study" --references="$references" --variants=default --custom="$2" --pairs=sm:ideal \
-      --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" --out="$out/$1.csv" \
+  if ! "$bin/cms_gap_study" --references="$references" --variants=one_plan --custom_preset=one_plan --custom="$2" --pairs=sm:ideal \
+      --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" --out="$out/$1.csv" \
       --progress=false > "$out/$1.log"; then
     echo "gap_beta_sweep: $1 had a fallback, a limit violation or an optimum that did not converge" \
          "(its rows are in $out/$1.csv; cms_gap_study's messages above)" >&2

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The horizon's length against the wrist's ways (docs/gap.md, "The horizon on 55 maneuvers"): the default
-# and the default with more coarse stages of 96 ms (5.28 s to 12.48 s) on the paper's 48 test signals and
+# The horizon's length against the wrist's ways (docs/gap.md, "The horizon on 55 maneuvers"): one plan (--preset=one_plan)
+# and one plan with more coarse stages of 96 ms (5.28 s to 12.48 s) on the paper's 48 test signals and
 # the double lane change at 40-100 km/h, SM on the ideal plant, each against the better of two 12 ms
-# optima (cms_offline's start and the default's run: --yardstick_restart --restart_variant=default), then
+# optima (cms_offline's start and one plan's run: --yardstick_restart --restart_variant=one_plan), then
 # a summary table (scripts/gap_table.py --summary); then the 8.64 s horizon with two plans
 # (alternative_plan.enabled = 1, docs/online.md "Two plans"), with and without the wait for a distinct
 # mirror. The gaps do not depend on the machine's load.
@@ -19,9 +19,9 @@ mkdir -p "$out/refs"
 references="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
 files=()
 for c in $counts; do
-  # The default's 16 fine and 56 stages of 48 ms, then c coarse stages of 96 ms.
-  "$bin/cms_gap_study" --references="$references" --variants=default --custom="horizon = $((72 + c));coarse_stages = $c" \
-    --pairs=sm:ideal --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" \
+  # One plan's 16 fine and 56 stages of 48 ms, then c coarse stages of 96 ms.
+  "$bin/cms_gap_study" --references="$references" --variants=one_plan --custom_preset=one_plan --custom="horizon = $((72 + c));coarse_stages = $c" \
+    --pairs=sm:ideal --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" \
     --out="$out/coarse$c.csv" --progress=false > "$out/coarse$c.log"
   files+=("$out/coarse$c.csv")
 done
@@ -29,9 +29,9 @@ done
 # without waiting for a distinct mirror (alternative_plan.wait_for_distinct_mirror = 0).
 for wait in 1 0; do
   name=two_plans60; [ "$wait" = 1 ] || name=two_plans60_at_checks
-  "$bin/cms_gap_study" --references="$references" --variants=default \
+  "$bin/cms_gap_study" --references="$references" --variants=one_plan --custom_preset=one_plan \
     --custom="horizon = 132;coarse_stages = 60;alternative_plan.enabled = 1;alternative_plan.wait_for_distinct_mirror = $wait" \
-    --pairs=sm:ideal --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" \
+    --pairs=sm:ideal --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" \
     --out="$out/$name.csv" --progress=false > "$out/$name.log"
   files+=("$out/$name.csv")
 done

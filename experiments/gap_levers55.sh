@@ -1,19 +1,19 @@
 #!/usr/bin/env bash
-# Levers on top of the default, measured on many maneuvers (docs/gap.md, "The levers on 55 maneuvers"):
-# each setup below against the default on the 55 maneuvers of docs/gap.md, "The horizon on 55 maneuvers"
+# Levers on top of one plan (--preset=one_plan), measured on many maneuvers (docs/gap.md, "The levers on 55 maneuvers"):
+# each setup below against one plan on the 55 maneuvers of docs/gap.md, "The horizon on 55 maneuvers"
 # (the paper's 48 test signals and the double lane change at 40-100 km/h), then on the 12 maneuvers that
 # no choice was made on (experiments/two_plans_study.sh, part 2), SM on the ideal plant, each against
-# the better of two 12 ms optima (cms_offline's start and the default's run). Writes OUT_DIR/levers55.md
+# the better of two 12 ms optima (cms_offline's start and one plan's run). Writes OUT_DIR/levers55.md
 # and OUT_DIR/levers_fresh.md (scripts/gap_table.py --summary) and the gaps per maneuver beside them.
 # The setups:
 #   fine32, fine48, fine64
-#                      32, 48 and 64 stages of 12 ms first (the default 16), the same 4.8 s
+#                      32, 48 and 64 stages of 12 ms first (one plan has 16), the same 4.8 s
 #   terminal_velocity  Table III's terminal velocity weight 10 -> 1 with |v_N| <= v_max
 #   sqp2, sqp3         two and three Gauss-Newton iterations a cycle, time for all
 #   two_plans48, two_plans62, two_plans72, two_plans86
-#                      two plans (docs/online.md, "Two plans") on 4.8 s (the default's grid), 6.24 s,
-#                      7.20 s and 8.64 s (--preset=two_plans) horizons, the second plan on one thread
-#   two_plans86_fine48 two plans on 8.64 s with 48 stages of 12 ms first
+#                      two plans (docs/online.md, "Two plans") on 4.8 s (one plan's grid), 6.24 s,
+#                      7.20 s and 8.64 s horizons, the second plan on one thread
+#   two_plans86_fine48 two plans on 8.64 s with 48 stages of 12 ms first: the default's setup
 # The gaps do not depend on the machine's load; the step times do.
 # Usage: bash experiments/gap_levers55.sh [OUT_DIR [SETUP ...]] (default: every setup; the tables cover
 # every setup whose CSVs are in OUT_DIR)
@@ -64,8 +64,8 @@ for set in 55 fresh; do
       [ -f "$out/${set}_$name.csv" ] && files+=("$out/${set}_$name.csv")
       continue
     fi
-    if ! "$bin/cms_gap_study" --references="$references" --variants=default --custom="${s#*|}" --pairs=sm:ideal \
-        --yardstick_restart --restart_variant=default --yardstick_dir="$yardsticks" --out="$out/${set}_$name.csv" \
+    if ! "$bin/cms_gap_study" --references="$references" --variants=one_plan --custom_preset=one_plan --custom="${s#*|}" --pairs=sm:ideal \
+        --yardstick_restart --restart_variant=one_plan --yardstick_dir="$yardsticks" --out="$out/${set}_$name.csv" \
         --progress=false > "$out/${set}_$name.log"; then
       echo "gap_levers55: $name on the $set had a fallback, a limit violation or an optimum that did not" \
            "converge (its rows are in $out/${set}_$name.csv; cms_gap_study's messages above)" >&2

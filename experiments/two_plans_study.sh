@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Two plans on the 8.64 s horizon against the default (docs/gap.md, "Two plans"), beyond the SM sweep of
+# Two plans on the 8.64 s horizon against one plan (--preset=one_plan) (docs/gap.md, "Two plans"), beyond the SM sweep of
 # experiments/gap_horizon_sweep.sh:
 #   1. the 55 maneuvers of that sweep (the paper's 48 test signals, the double lane change at 40-100 km/h)
-#      AM on the vibrating plant, against the better of two 12 ms optima (the second from the default's run);
+#      AM on the vibrating plant, against the better of two 12 ms optima (the second from one plan's run);
 #   2. 12 maneuvers that no test, no lever and no sweep uses (amplitudes and durations between the
 #      battery's, lane changes at 45, 65 and 85 km/h), SM on the ideal plant, the same yardstick;
 #   3. the study's eight references (experiments/gap_study.sh), SM ideal and AM vibration, against
@@ -23,8 +23,8 @@ mkdir -p "$out/refs/fresh"
 [ -f "$out/refs/city332.h5" ] || "$bin/make_long_reference" --duration=332 --out="$out/refs/city332.h5" > /dev/null
 # 1.
 battery55="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
-"$bin/cms_gap_study" --references="$battery55" --variants=default --custom="$two" --pairs=am:vibration \
-  --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" --out="$out/am55.csv" \
+"$bin/cms_gap_study" --references="$battery55" --variants=one_plan --custom_preset=one_plan --custom="$two" --pairs=am:vibration \
+  --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" --out="$out/am55.csv" \
   --progress=false > "$out/am55.log"
 # 2.
 fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
@@ -37,22 +37,22 @@ for f in "${fresh[@]}"; do
     --duration="$duration" --out="$file" > /dev/null
   references="$references$file,"
 done
-"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=default --custom="$two" \
-  --pairs=sm:ideal --yardstick_restart --restart_variant=default --yardstick_dir="$out/yardsticks" \
+"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=one_plan --custom_preset=one_plan --custom="$two" \
+  --pairs=sm:ideal --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" \
   --out="$out/fresh.csv" --progress=false > "$out/fresh.log"
 # 3.
 b="$out/refs/battery"
 study="$out/refs/city60.h5,dlc:80,dlc:60,$b/f_x_pulse_A4_D3.h5,$b/f_x_doublet_A4_D1.h5,$b/f_y_pulse_A4_D3.h5"
 study="$study,$b/f_y_doublet_A4_D1.h5,$out/refs/city332.h5"
-"$bin/cms_gap_study" --references="$study" --variants= --custom="$two" --yardstick_dir="$out/yardsticks/single" \
+"$bin/cms_gap_study" --references="$study" --variants= --custom_preset=one_plan --custom="$two" --yardstick_dir="$out/yardsticks/single" \
   --out="$out/study.csv" --progress=false > "$out/study.log"
 # 4. SM on the ideal plant on the 55 and the 12 maneuvers against the best of three 12 ms optima: from
-#    cms_offline's start, from the default's run and from the run of two plans (docs/gap.md, "Two plans").
-"$bin/cms_gap_study" --references="$battery55" --variants=default --custom="$two" --pairs=sm:ideal \
-  --yardstick_restart --restart_variant=default,custom --yardstick_dir="$out/yardsticks" --out="$out/best3_55.csv" \
+#    cms_offline's start, from one plan's run and from the run of two plans (docs/gap.md, "Two plans").
+"$bin/cms_gap_study" --references="$battery55" --variants=one_plan --custom_preset=one_plan --custom="$two" --pairs=sm:ideal \
+  --yardstick_restart --restart_variant=one_plan,custom --yardstick_dir="$out/yardsticks" --out="$out/best3_55.csv" \
   --progress=false > "$out/best3_55.log"
-"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=default --custom="$two" \
-  --pairs=sm:ideal --yardstick_restart --restart_variant=default,custom --yardstick_dir="$out/yardsticks" \
+"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=one_plan --custom_preset=one_plan --custom="$two" \
+  --pairs=sm:ideal --yardstick_restart --restart_variant=one_plan,custom --yardstick_dir="$out/yardsticks" \
   --out="$out/best3_fresh.csv" --progress=false > "$out/best3_fresh.log"
 for name in am55 fresh best3_55 best3_fresh; do
   /usr/bin/python3 scripts/gap_table.py --summary "$out/$name.csv" > "$out/${name}_summary.md"

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Step times of two plans (docs/online.md, "Two plans"): the bundled drive with the default, the 8.64 s
-# horizon with one plan, with two plans on one thread and with the second plan on a worker thread
-# (alternative_plan.parallel = 1), the last also started at the checks without waiting for a distinct
-# mirror (alternative_plan.wait_for_distinct_mirror = 0), AM on the vibrating plant and SM on the ideal
-# one, one run at a time; then a markdown table of step p50 / p99 / max, feedback p99, the gap, the late
-# second plans, the cycles that waited for a distinct mirror and the second plan's starts.
-# Step times depend on the machine's load: run it on an otherwise idle machine with 2 cores or more.
+# Step times of two plans (docs/online.md, "Two plans"): the bundled drive with the default (two plans on
+# 8.64 s, the second plan on a worker thread), the default with both plans on one thread, the default's
+# grid with one plan, the default started at the checks without waiting for a distinct mirror
+# (alternative_plan.wait_for_distinct_mirror = 0), and one plan on one core (--preset=one_plan), AM on the
+# vibrating plant and SM on the ideal one, one run at a time; then a markdown table of step p50 / p99 /
+# max, feedback p99, the gap, the late second plans, the cycles that waited for a distinct mirror and the
+# second plan's starts. Step times depend on the machine's load: run it on an otherwise idle machine with
+# 2 cores or more.
 # Usage: bash experiments/two_plans_timing.sh [OUT_DIR]
 # Needs a build (bash scripts/setup.sh); the 12 ms optima are solved once and kept in OUT_DIR/yardsticks.
 set -euo pipefail
@@ -14,22 +15,23 @@ out=${1:-out/two_plans_timing}
 bin=build/bin
 mkdir -p "$out/refs"
 [ -f "$out/refs/city60.h5" ] || "$bin/cms_signal" --bundled --out="$out/refs/city60.h5" > /dev/null
-long="horizon = 132;coarse_stages = 60"
-setups=("default|"
-        "one_plan_8.64s|$long"
-        "two_plans_one_thread|$long;alternative_plan.enabled = 1"
-        "two_plans_parallel|$long;alternative_plan.enabled = 1;alternative_plan.parallel = 1"
-        "two_plans_parallel_at_checks|$long;alternative_plan.enabled = 1;alternative_plan.parallel = 1;alternative_plan.wait_for_distinct_mirror = 0")
+# name|preset|keys over the preset (cms_gap_study runs two plans on one thread unless the keys say so)
+setups=("default|default|alternative_plan.parallel = 1"
+        "default_one_thread|default|"
+        "default_grid_one_plan|default|alternative_plan.enabled = 0"
+        "default_at_checks|default|alternative_plan.parallel = 1;alternative_plan.wait_for_distinct_mirror = 0"
+        "one_plan|one_plan|")
+names=()
 for setup in "${setups[@]}"; do
-  name=${setup%%|*}
-  keys=${setup#*|}
+  IFS='|' read -r name preset keys <<< "$setup"
+  names+=("$name")
   rm -rf "$out/runs_$name"
-  if [ -z "$keys" ]; then variant=(--variants=default); else variant=(--variants= --custom="$keys"); fi
+  if [ -z "$keys" ]; then variant=(--variants="$preset"); else variant=(--variants= --custom_preset="$preset" --custom="$keys"); fi
   "$bin/cms_gap_study" --references="$out/refs/city60.h5" "${variant[@]}" \
     --pairs=am:vibration,sm:ideal --yardstick_dir="$out/yardsticks" --runs_dir="$out/runs_$name" \
     --out="$out/$name.csv" --progress=false > "$out/$name.log"
 done
-/usr/bin/python3 - "$out" "${setups[@]%%|*}" > "$out/steps.md" <<'PY'
+/usr/bin/python3 - "$out" "${names[@]}" > "$out/steps.md" <<'PY'
 import csv, glob, sys
 import h5py
 out, names = sys.argv[1], sys.argv[2:]

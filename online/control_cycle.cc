@@ -35,7 +35,8 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
     return false;
   }
   if (a.enabled && rti.feedback_phase != FeedbackPhase::kPredictor) {
-    if (why) *why = "alternative plan: needs the advanced step (rti.advanced_step = 1)";
+    if (why) *why = "two plans (alternative_plan.enabled = 1, the default) need the advanced step (rti.advanced_step = 1); "
+                  "with rti.advanced_step = 0 set alternative_plan.enabled = 0";
     return false;
   }
   return true;
@@ -353,9 +354,12 @@ void ControlCycle<Model>::FinishAlternative(const std::vector<VecY>& preview,
   alternative_prepared_ = true;
   const double j_plan = controller_.PlanObjective(preview);
   const double j_alternative = job_objective_;
-  // Only a plan whose prepared QP was accepted is taken (the feedback would otherwise fall back).
+  // Only a plan whose prepared QP was accepted is taken (the feedback would otherwise fall back); it
+  // stands in for a plan whose QP was refused, whatever the objectives, so that one plan's failed QP
+  // is no failure while the other's was accepted.
+  const bool plan_refused = !controller_.prepared_step_accepted();
   if (alternative_.prepared_step_accepted() && std::isfinite(j_alternative) &&
-      j_alternative < (1.0 - a.margin) * j_plan) {
+      (plan_refused || j_alternative < (1.0 - a.margin) * j_plan)) {
     controller_.SwapPlanWith(alternative_);
     ++alternative_swaps_;
     return;

@@ -38,7 +38,10 @@ namespace cms {
 // may misjudge. With `enabled`, a second RTI plan is kept, started on the plan's mirror way (axes 4 and 6
 // reflected about their present positions), prepared every cycle for the same predicted state and
 // reference; when its objective of eq. (11) is lower than the plan's by more than `margin` (a fraction)
-// the two are exchanged, and the next command comes from it. Every `check_interval` samples the second
+// the two are exchanged, and the next command comes from it; they are also exchanged whenever the plan's
+// prepared QP was refused and the second plan's accepted, so that a refused QP reaches the supervisor
+// (and its fault stop after supervisor.max_consecutive_qp_failures) only when no accepted plan stands
+// in for it. Every `check_interval` samples the second
 // plan is started again on the mirror way if it no longer is another way (axis 4 nowhere on the horizon
 // `distinct_wrist` [rad] from the plan's) or costs more than `useless_ratio` times the plan (with
 // `wait_for_distinct_mirror`, only once the mirror is another way itself). Cueing only,
@@ -50,9 +53,11 @@ namespace cms {
 // still not done then it is started again on the mirror way. Without `parallel` it is prepared after the plan on the cycle's
 // thread, without a deadline: the same arithmetic (the commands are the same when none is late), and
 // independent of the machine's load, which simulations want.
+// Both are on by default (docs/online.md, "Presets"); simulations that must not depend on the machine's
+// load set parallel = false.
 struct AlternativePlanOptions {
-  bool enabled = false;
-  bool parallel = false;
+  bool enabled = true;
+  bool parallel = true;
   double margin = 0.02;
   int check_interval = 21;
   double distinct_wrist = 0.2;

@@ -7,15 +7,15 @@
 
 namespace cms {
 
-std::vector<std::string> PresetNames() { return {"default", "paper", "two_plans"}; }
+std::vector<std::string> PresetNames() { return {"default", "one_plan", "paper"}; }
 
 std::string PresetConfigText(const std::string& name) {
-  // The default's graded grid (16 x 12 ms, 56 x 48 ms, then coarse stages of 96 ms) with its weights
-  // and the QP in the preparation; `coarse` of 96 ms set the horizon's length.
-  const auto graded = [](int coarse) {
+  // The graded grids (docs/online.md, "The stage grid"): `fine` stages of 12 ms, then 48 ms, then
+  // `coarse` stages of 96 ms, `horizon` in all; beta = 0.3, alpha = 0, the QP in the preparation.
+  const auto graded = [](int fine, int coarse, int horizon) {
     return "stage_steps = 4\n"
-           "horizon = " + std::to_string(72 + coarse) + "\n"
-           "fine_stages = 16\n"
+           "horizon = " + std::to_string(horizon) + "\n"
+           "fine_stages = " + std::to_string(fine) + "\n"
            "coarse_stages = " + std::to_string(coarse) + "\n"
            "coarse_stage_steps = 8\n"
            "tightening_steps = 8\n"
@@ -25,14 +25,17 @@ std::string PresetConfigText(const std::string& name) {
            "rti.max_sqp_iterations = 1\n";
   };
   if (name == "default") {
-    // The built-in values (core/parameters.h, online/rti_controller.h), written out: 4.8 s.
-    return graded(20) + "alternative_plan.enabled = 0\n";
-  }
-  if (name == "two_plans") {
-    // 60 coarse stages (8.64 s) and the second plan on the wrist's mirror way, prepared on the second core,
-    // with beta = 0.01 while it is the second (docs/gap.md, "The Levenberg-Marquardt term").
-    return graded(60) +
+    // The built-in values (core/parameters.h, online/control_cycle.h, online/rti_controller.h), written
+    // out: 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), and the second plan on the wrist's mirror way,
+    // prepared on the second core, with beta = 0.01 while it is the second (docs/gap.md, "The
+    // Levenberg-Marquardt term").
+    return graded(48, 60, 156) +
            "alternative_plan.enabled = 1\nalternative_plan.parallel = 1\nalternative_plan.levenberg_marquardt = 0.01\n";
+  }
+  if (name == "one_plan") {
+    // 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), one plan: the longest horizon that kept one plan to
+    // one way of turning the wrist on the references measured (docs/gap.md, "Local optima").
+    return graded(16, 20, 92) + "alternative_plan.enabled = 0\n";
   }
   if (name == "paper") {
     return "stage_steps = 4\n"
@@ -47,7 +50,7 @@ std::string PresetConfigText(const std::string& name) {
            "rti.max_sqp_iterations = 1\n"
            "alternative_plan.enabled = 0\n";
   }
-  throw InputError("--preset=" + name + ": unknown preset (expected default, paper or two_plans)");
+  throw InputError("--preset=" + name + ": unknown preset (expected default, one_plan or paper)");
 }
 
 void ApplyPreset(const std::string& name, CmsParameters* params, ControlCycleOptions* options) {

@@ -2,7 +2,9 @@
 // controller setup (a variant: a preset and config keys over it), each reference and each
 // controller/plant pair, the closed loop's tracking part of eq. (12) (||y - y_hat||^2_{W_y}, mean over
 // the 12 ms samples, the plant's noise-free IMU aligned with the reference by the plant's pure delays)
-// against the offline optimum on the 12 ms grid (its motion's output), with the step's timing.
+// against the offline optimum on the 12 ms grid (its motion's output), with the step's timing. Two
+// plans run on one thread (alternative_plan.parallel = 0 unless a variant's keys say otherwise): the
+// runs do not depend on the machine's load, and the step time is that of both plans.
 //
 //   cms_gap_study --references=A.h5,B.h5,dlc:80 --out=study.csv [--yardstick_dir=out/yardsticks]
 //                 [--variants=paper,default,...|all] [--pairs=sm:ideal,am:vibration] [--list]
@@ -63,7 +65,8 @@ DEFINE_string(restart_variant, "",
               "(default: the first variant; the custom variant comes before --variants); they run first on "
               "every reference, in this order");
 DEFINE_bool(list, false, "print the variants and their config keys, then exit");
-DEFINE_string(custom, "", "one more variant, custom, of preset default: config keys separated by ';'");
+DEFINE_string(custom, "", "one more variant, custom, of --custom_preset: config keys separated by ';'");
+DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, one_plan or paper)");
 DEFINE_double(end_hold, 10.0,
               "seconds of the reference's last sample held after its end for the offline optima (compared "
               "over the original samples; 0: the recording as it is; docs/gap.md, \"The recording's end\")");
@@ -97,7 +100,7 @@ std::string Fine(int fine, int horizon_samples = 240, int m = 4) {
 
 // The levers of docs/gap.md. Each lever but the default and the paper's setup is measured on the paper's
 // grid with the advanced step (preset paper, rti.advanced_step = 1, written out below), so that it
-// changes one thing from there; the default's own levers start from the default. The horizon stays 2.88 s
+// changes one thing from there; one plan's own levers start from one plan (--preset=one_plan). The horizon stays 2.88 s
 // (240 samples) unless the lever is N.
 std::vector<Variant> Variants() {
   const std::string base = "rti.advanced_step = 1\n";  // over preset paper
@@ -137,11 +140,13 @@ std::vector<Variant> Variants() {
        "16 x 12 ms, 56 x 48 ms, then 30 x 96 ms (5.76 s), beta = 0.01, alpha = 0"},
       {"uniform_m1_long", "paper", base + "stage_steps = 1\nhorizon = 320\n" + long_keys,
        "320 x 12 ms (3.84 s), beta = 0.01, alpha = 0"},
-      {"default", "default", "", "the default: 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
-      {"default_beta1", "default", "levenberg_marquardt = 1\n", "the default with the paper's beta = 1"},
-      {"default_beta0.01", "default", "levenberg_marquardt = 0.01\n", "the default with beta = 0.01"},
-      {"default_tightened", "default", "tightening_alpha = 0.1\n", "the default with the tightening of eq. (14)"},
-      {"default_sqp2", "default", "rti.max_sqp_iterations = 2\n", "the default, two Gauss-Newton iterations when they fit"},
+      {"one_plan", "one_plan", "", "one plan: 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
+      {"one_plan_beta1", "one_plan", "levenberg_marquardt = 1\n", "one plan with the paper's beta = 1"},
+      {"one_plan_beta0.01", "one_plan", "levenberg_marquardt = 0.01\n", "one plan with beta = 0.01"},
+      {"one_plan_tightened", "one_plan", "tightening_alpha = 0.1\n", "one plan with the tightening of eq. (14)"},
+      {"one_plan_sqp2", "one_plan", "rti.max_sqp_iterations = 2\n", "one plan, two Gauss-Newton iterations when they fit"},
+      {"default", "default", "",
+       "the default: 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), beta = 0.3, alpha = 0, two plans"},
   };
 }
 
@@ -301,7 +306,7 @@ int Run() {
     for (char& c : keys) {
       if (c == ';') c = '\n';
     }
-    variants.push_back({"custom", "default", keys + "\n", FLAGS_custom});
+    variants.push_back({"custom", FLAGS_custom_preset, keys + "\n", FLAGS_custom});
   }
   if (FLAGS_variants.empty()) {
   } else if (FLAGS_variants == "all") {
@@ -365,6 +370,10 @@ int Run() {
         o.plant.kind = plant;
         o.plant.imu_force_noise = o.plant.imu_rate_noise = 0.0;  // y_measured: the felt motion
         ApplyPreset(v.preset, &p, &o);
+        // Two plans on one thread: the commands of the worker thread when it is never late, independent
+        // of the machine's load (online/control_cycle.h); the step time is then both plans'. A variant's
+        // keys may set it back.
+        o.cycle.alternative.parallel = false;
         ConfigFile keys = ConfigFile::Parse(v.keys, "variant " + v.name);
         ApplyConfig(keys, &p);
         ApplyControlCycleConfig(keys, &o.cycle);

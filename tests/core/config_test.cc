@@ -90,9 +90,9 @@ TEST(Config, LoadFromFile) {
   const std::string path = ::testing::TempDir() + std::to_string(::getpid()) + "_cms_config_test.cfg";
   {
     std::ofstream out(path);
-    out << "horizon = 50\n";
+    out << "horizon = 150\n";
   }
-  EXPECT_EQ(LoadParameters(path).horizon, 50);
+  EXPECT_EQ(LoadParameters(path).horizon, 150);
   EXPECT_EQ(LoadParameters("").horizon, DefaultParameters().horizon);
   std::remove(path.c_str());
 }

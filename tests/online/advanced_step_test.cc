@@ -238,6 +238,7 @@ TEST(AdvancedStep, ClosedLoopCostEqualsThePapersRti) {
         options.model = model;
         options.plant.kind = plant;
         options.rti.feedback_phase = phase == 0 ? FeedbackPhase::kQp : FeedbackPhase::kPredictor;
+        options.cycle.alternative.enabled = false;  // one plan each: the feedback phases compared alone
         ClosedLoopSummary summary;
         const Trajectory run = RunClosedLoop(p, reference, options, &summary);
         EXPECT_LE(summary.max_limit_violation, kLimitTolerance);

@@ -106,6 +106,7 @@ class BestAchievable {
     CmsParameters pp = p_;
     ClosedLoopOptions options;
     ApplyPreset(preset, &pp, &options);
+    options.cycle.alternative.parallel = false;  // as cms_gap_study: independent of the machine's load
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
     ClosedLoopSummary summary;
@@ -123,8 +124,8 @@ class BestAchievable {
   double optimum_ = 0.0;
 };
 
-// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the gap study measured
-// 1.01 for the default and 1.56 for the paper's setup.
+// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the default measures 0.996
+// and the paper's setup 1.56.
 TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
   constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
   const BestAchievable best(BatterySignal("f_x_doublet_A4_D1.h5", DefaultParameters().sample_time));
@@ -168,7 +169,7 @@ TEST(ClosedLoop, DefaultFollowsTheVerticalDoubletWithoutChatter) {
 TEST(ClosedLoop, LongHorizonBrakesTheWristOntoItsLimitWithoutAFallback) {
   CmsParameters p = DefaultParameters();
   ClosedLoopOptions options;
-  ApplyPreset("default", &p, &options);
+  ApplyPreset("one_plan", &p, &options);
   p.horizon = 132;  // 16 x 12 ms, 56 x 48 ms, 60 x 96 ms
   p.coarse_stages = 60;
   options.plant.kind = PlantKind::kIdeal;
@@ -200,6 +201,7 @@ TEST(ClosedLoop, EncoderNoiseIsNotFeltOnAWeakSignal) {
   ASSERT_GT(reference.size(), 0) << "no f_z_doublet_A1_D1 in the battery";
   const auto felt_error = [&](double position_noise, double filter_position_noise) {
     ClosedLoopOptions options;
+    options.cycle.alternative.parallel = false;  // differences of 1e-5: independent of the machine's load
     options.kalman.measurement_noise_q.setConstant(filter_position_noise);
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
@@ -233,16 +235,20 @@ TEST(ClosedLoop, ApplyPresetSetsTheOptionsTheRunUses) {
   EXPECT_EQ(options.cycle.rti.feedback_phase, FeedbackPhase::kQp);
   EXPECT_EQ(p.horizon, 60);
   EXPECT_EQ(options.kalman.initial_std_q, ClosedLoopOptions::TightPrior().initial_std_q);
-  ApplyPreset("two_plans", &p, &options);
-  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
-  EXPECT_EQ(p.horizon, 132);
-  EXPECT_EQ(p.coarse_stages, 60);
-  EXPECT_NEAR(p.stage_offset(p.horizon) * p.sample_time, 8.64, 1e-12);
-  EXPECT_TRUE(options.cycle.alternative.enabled);
-  EXPECT_TRUE(options.cycle.alternative.parallel);
+  EXPECT_FALSE(options.cycle.alternative.enabled);
   ApplyPreset("default", &p, &options);
   EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
   EXPECT_EQ(p.horizon, DefaultParameters().horizon);
+  EXPECT_EQ(p.fine_stages, 48);
+  EXPECT_EQ(p.coarse_stages, 60);
+  EXPECT_NEAR(p.horizon_time(), 8.64, 1e-12);
+  EXPECT_TRUE(options.cycle.alternative.enabled);
+  EXPECT_TRUE(options.cycle.alternative.parallel);
+  ApplyPreset("one_plan", &p, &options);
+  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
+  EXPECT_EQ(p.horizon, 92);
+  EXPECT_EQ(p.fine_stages, 16);
+  EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
   EXPECT_FALSE(options.cycle.alternative.enabled);  // every preset sets it
   EXPECT_THROW(ApplyPreset("nonesuch", &p, &options), InputError);
 }
@@ -332,6 +338,9 @@ TEST(ClosedLoop, InjectedFaultsTakeTheFallbackPathAndKeepTheLimits) {
   const CmsParameters p = DefaultParameters();
   const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 6.0);
   ClosedLoopOptions options;
+  // One plan: with two, the second plan's accepted QP stands in for a refused one (tests/online/
+  // two_plans_test.cc).
+  options.cycle.alternative.enabled = false;
   // Two failures in a row (one fewer than the supervisor's fault threshold), one alone, a NaN solution.
   options.faults = {{FaultKind::kQpFailure, 100, 2},
                     {FaultKind::kQpFailure, 200, 1},

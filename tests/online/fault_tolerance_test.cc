@@ -89,6 +89,9 @@ TEST_P(FaultsInClosedLoop, EveryFaultKeepsTheLimitsAndEndsInTheExpectedState) {
       ClosedLoopOptions options;
       options.model = GetParam();
       options.plant.kind = GetParam() == ControllerModel::kAm ? PlantKind::kVibration : PlantKind::kIdeal;
+      // QP failures with one plan: with two, the second plan's accepted QP stands in for a refused one
+      // (TwoPlans.TheSecondPlanStandsInForARefusedQpAndBothRefusedFallBack).
+      if (c.kind == FaultKind::kQpFailure) options.cycle.alternative.enabled = false;
       FaultInjection f;
       f.kind = c.kind;
       f.step = static_cast<int>(std::lround(time / p.sample_time));
@@ -158,6 +161,7 @@ TEST(FaultTolerance, ThreeQpFailuresInARowEndAtRest) {
   ClosedLoopOptions options;
   options.model = ControllerModel::kAm;
   options.plant.kind = PlantKind::kVibration;
+  options.cycle.alternative.enabled = false;  // one plan: nothing stands in for its refused QPs
   options.faults = {{FaultKind::kQpFailure, 200, 3}};
   ClosedLoopSummary summary;
   const Trajectory run = RunClosedLoop(p, reference, options, &summary);

@@ -15,19 +15,19 @@ namespace {
 // Composition of two stages in floating point against one: rounding only.
 constexpr double kCompositionTolerance = 1e-10;
 
-TEST(StageGrid, DefaultIsSixteenFineFiftySixMediumAndTwentyCoarseStagesOverFourPointEightSeconds) {
+TEST(StageGrid, DefaultIsFortyEightFineFortyEightMediumAndSixtyCoarseStagesOverEightPointSixFourSeconds) {
   const CmsParameters p = DefaultParameters();
-  ASSERT_EQ(p.horizon, 92);
+  ASSERT_EQ(p.horizon, 156);
   for (int k = 0; k < p.horizon; ++k) {
-    const int expected = k < 16 ? 1 : k < 72 ? p.stage_steps : p.coarse_stage_steps;
+    const int expected = k < 48 ? 1 : k < 96 ? p.stage_steps : p.coarse_stage_steps;
     EXPECT_EQ(p.steps_of_stage(k), expected) << k;
     EXPECT_EQ(p.stage_offset(k + 1) - p.stage_offset(k), expected) << k;
   }
   EXPECT_EQ(p.stage_offset(0), 0);
-  EXPECT_EQ(p.stage_offset(16), 16);
-  EXPECT_EQ(p.stage_offset(72), 16 + 56 * 4);
-  EXPECT_EQ(p.stage_offset(92), 16 + 56 * 4 + 20 * 8);  // 400 samples
-  EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
+  EXPECT_EQ(p.stage_offset(48), 48);
+  EXPECT_EQ(p.stage_offset(96), 48 + 48 * 4);
+  EXPECT_EQ(p.stage_offset(156), 48 + 48 * 4 + 60 * 8);  // 720 samples
+  EXPECT_NEAR(p.horizon_time(), 8.64, 1e-12);
 }
 
 TEST(StageGrid, UniformGridWithoutFineAndCoarseStages) {

@@ -131,15 +131,16 @@ TEST(TwoPlans, SwapPlanWithExchangesThePlansAndKeepsEachCommandState) {
 
 TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   ControlCycleOptions o;
+  o.alternative.enabled = false;  // the key turns it on again (both are on by default)
   ConfigFile config = ConfigFile::Parse(
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
-      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
+      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 0\n"
       "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
   EXPECT_TRUE(o.alternative.enabled);
-  EXPECT_TRUE(o.alternative.parallel);
+  EXPECT_FALSE(o.alternative.parallel);
   EXPECT_DOUBLE_EQ(o.alternative.margin, 0.05);
   EXPECT_EQ(o.alternative.check_interval, 10);
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
@@ -272,6 +273,7 @@ TEST(TwoPlans, WithWaitForDistinctMirrorTheSecondPlanStartsOnlyOnAnotherWay) {
                        std::vector<long>* restarts, std::vector<long>* waits) {
     ControlCycleOptions options;
     options.alternative.enabled = two_plans;
+    options.alternative.parallel = false;  // bit for bit: no deadline
     options.alternative.wait_for_distinct_mirror = true;
     options.alternative.check_interval = 5;
     ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
@@ -315,14 +317,49 @@ TEST(TwoPlans, WithWaitForDistinctMirrorTheSecondPlanStartsOnlyOnAnotherWay) {
   EXPECT_GT(restarts.back(), 0);
 }
 
-// The paper battery's lateral doublet of 2 m/s^2, 3 s, with an 8.64 s horizon (the default grid and 60
-// coarse stages): one plan turns the wrist the way that cms_offline's start also finds, and tracks
-// about three times worse than the other way (docs/gap.md, "Two plans": gap 3.00 against 1.06). The
-// second plan finds the other way. SM on the ideal plant, no IMU noise (the felt error).
-TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWrist) {
+// A refused QP of the plan is no failure while the second plan's QP was accepted: the second plan stands
+// in for it, whatever the objectives (a margin of 0.99 keeps them from exchanging the plans otherwise),
+// and the command comes from an accepted QP. With both refused, the cycle falls back.
+TEST(TwoPlans, TheSecondPlanStandsInForARefusedQpAndBothRefusedFallBack) {
   CmsParameters p = DefaultParameters();
-  p.coarse_stages = 60;
-  p.horizon = p.fine_stages + 56 + p.coarse_stages;
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;
+  ControlCycleOptions options;
+  options.alternative.enabled = true;
+  options.alternative.parallel = false;
+  options.alternative.margin = 0.99;
+  options.alternative.wait_for_distinct_mirror = false;  // prepared in every cycle
+  ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+  PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+  std::vector<VecY> preview(p.horizon + 1);
+  int i = 0;
+  for (; i < 100; ++i) {
+    const CycleOutput out = StepOnAWristCue(p, i, &cycle, &plant, &preview);
+    ASSERT_EQ(out.state, SupervisorState::kCueing) << "sample " << i << " " << ToString(out.transition);
+  }
+  ASSERT_GT(cycle.alternative_restarts(), 0) << "the second plan never started";
+  // Ten refused QPs in a row (the supervisor stops after 3).
+  for (int k = 0; k < 10; ++k, ++i) {
+    const long swaps = cycle.alternative_swaps();
+    cycle.controller().InjectFault(InjectedFault::kQpFailure);
+    const CycleOutput out = StepOnAWristCue(p, i, &cycle, &plant, &preview);
+    EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
+    EXPECT_EQ(cycle.alternative_swaps(), swaps + 1) << "sample " << i;
+    EXPECT_EQ(out.state, SupervisorState::kCueing) << "sample " << i;
+  }
+  // Both refused: the command falls back.
+  cycle.controller().InjectFault(InjectedFault::kQpFailure);
+  cycle.mutable_alternative().InjectFault(InjectedFault::kQpFailure);
+  const CycleOutput out = StepOnAWristCue(p, i, &cycle, &plant, &preview);
+  EXPECT_EQ(out.rti_status, RtiStatus::kFallback) << "sample " << i;
+}
+
+// The paper battery's lateral doublet of 2 m/s^2, 3 s, on the default's 8.64 s horizon: one plan turns
+// the wrist the way that cms_offline's start also finds, and tracks about three times worse than the
+// other way (docs/gap.md, "Two plans"). The second plan finds the other way. SM on the ideal plant, no
+// IMU noise (the felt error).
+TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWrist) {
+  const CmsParameters p = DefaultParameters();
   Recording reference;
   for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
     if (entry.file_name == "f_y_doublet_A2_D3.h5") reference = MakeSyntheticSignal(entry.options);
@@ -344,7 +381,7 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
   const double two = felt(true, &two_summary, &two_run);
   std::printf("felt error: one plan %.4g, two plans %.4g (%g exchanges, %g restarts)\n", one, two,
               two_run.numeric_attributes.at("alternative_swaps"), two_run.numeric_attributes.at("alternative_restarts"));
-  // Measured 0.0830 against 0.0292: bound at half.
+  // Measured 0.0823 against 0.0289: bound at half.
   EXPECT_LT(two, 0.5 * one);
   EXPECT_GT(two_run.numeric_attributes.at("alternative_swaps"), 0.0);
   for (const ClosedLoopSummary* s : {&one_summary, &two_summary}) {
