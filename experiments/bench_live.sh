@@ -4,22 +4,24 @@
 # once without and once with --realtime. Prints, per run, the answer latency (datagram arrived to answer
 # sent) p50, p99 and max, the preparation and feedback p99, the robot's late answers (and their share of
 # all cycles) and the log's lost records, from the two processes' HDF5 logs.
-#   bash experiments/bench_live.sh [DURATION_S] [MODEL]        (build first: bash scripts/setup.sh)
+#   bash experiments/bench_live.sh [DURATION_S] [MODEL] [PRESET]   (build first: bash scripts/setup.sh;
+#   PRESET: cms_live's --preset, default)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${CMS_BUILD_DIR:-build}/bin
 out=${CMS_OUT_DIR:-out}/bench_live
 duration=${1:-600}
 model=${2:-am}
+preset=${3:-default}
 port=${CMS_ROBOT_PORT:-49160}
 mkdir -p "$out"
 "$bin/make_long_reference" --duration="$duration" --out="$out/reference.h5" > /dev/null
 echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) cores," \
-     "load $(cut -d' ' -f1-3 /proc/loadavg)"
+     "load $(cut -d' ' -f1-3 /proc/loadavg); --preset=$preset"
 for mode in plain realtime; do
   flags=""
   [ "$mode" = realtime ] && flags="--realtime"
-  "$bin/cms_live" --robot_port="$port" --reference="$out/reference.h5" --model="$model" \
+  "$bin/cms_live" --robot_port="$port" --reference="$out/reference.h5" --model="$model" --preset="$preset" \
     --log="$out/live_$mode.h5" --progress=false --connect_timeout=30 $flags > "$out/live_$mode.txt" 2>&1 &
   live=$!
   sleep 0.5

@@ -7,13 +7,14 @@
 # and OUT_DIR/levers_fresh.md (scripts/gap_table.py --summary) and the gaps per maneuver beside them.
 # The setups:
 #   fine32, fine48, fine64
-#                      32, 48 and 64 stages of 12 ms first (one plan has 16), the same 4.8 s
+#                      32, 48 and 64 stages of 12 ms first (one plan has 16), the same 4.8 s;
+#                      fine48 is the default
 #   terminal_velocity  Table III's terminal velocity weight 10 -> 1 with |v_N| <= v_max
 #   sqp2, sqp3         two and three Gauss-Newton iterations a cycle, time for all
 #   two_plans48, two_plans62, two_plans72, two_plans86
 #                      two plans (docs/online.md, "Two plans") on 4.8 s (one plan's grid), 6.24 s,
 #                      7.20 s and 8.64 s horizons, the second plan on one thread
-#   two_plans86_fine48 two plans on 8.64 s with 48 stages of 12 ms first: the default's setup
+#   two_plans86_fine48 two plans on 8.64 s with 48 stages of 12 ms first: --preset=two_plans
 # The gaps do not depend on the machine's load; the step times do.
 # Usage: bash experiments/gap_levers55.sh [OUT_DIR [SETUP ...]] (default: every setup; the tables cover
 # every setup whose CSVs are in OUT_DIR)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <thread>
 
 #include "io/errors.h"
 #include "io/h5_util.h"
@@ -95,7 +96,12 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   long replaced = 0, qp_failures = 0;
   int last_fresh = 0;  // the last sample whose reference reached the controller
   std::vector<std::string> dumps;
+  const auto loop_start = std::chrono::steady_clock::now();
   for (int i = 0; i < n; ++i) {
+    if (options.cycle_period_s > 0.0) {
+      std::this_thread::sleep_until(loop_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                     std::chrono::duration<double>(i * options.cycle_period_s)));
+    }
     // Faults active at this sample.
     bool nan_measurement = false, jump = false, stale = false;
     int injected = 0;
@@ -401,6 +407,9 @@ Trajectory RunClosedLoop(const CmsParameters& params, const Recording& reference
   }
   if (!reference.specific_force.allFinite() || !reference.angular_velocity.allFinite()) {
     throw InputError("reference has a non-finite value");
+  }
+  if (!(options.cycle_period_s >= 0.0 && std::isfinite(options.cycle_period_s))) {
+    throw InputError("cycle period " + std::to_string(options.cycle_period_s) + " s: must be finite and >= 0");
   }
   if (options.warm_start != nullptr) CheckWarmStart(params, reference, *options.warm_start);
   if (options.model == ControllerModel::kSm) {

@@ -35,8 +35,7 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
     return false;
   }
   if (a.enabled && rti.feedback_phase != FeedbackPhase::kPredictor) {
-    if (why) *why = "two plans (alternative_plan.enabled = 1, the default) need the advanced step (rti.advanced_step = 1); "
-                  "with rti.advanced_step = 0 set alternative_plan.enabled = 0";
+    if (why) *why = "two plans (alternative_plan.enabled = 1) need the advanced step (rti.advanced_step = 1)";
     return false;
   }
   return true;

@@ -53,11 +53,9 @@ namespace cms {
 // still not done then it is started again on the mirror way. Without `parallel` it is prepared after the plan on the cycle's
 // thread, without a deadline: the same arithmetic (the commands are the same when none is late), and
 // independent of the machine's load, which simulations want.
-// Both are on by default (docs/online.md, "Presets"); simulations that must not depend on the machine's
-// load set parallel = false.
 struct AlternativePlanOptions {
-  bool enabled = true;
-  bool parallel = true;
+  bool enabled = false;
+  bool parallel = false;
   double margin = 0.02;
   int check_interval = 21;
   double distinct_wrist = 0.2;

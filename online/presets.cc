@@ -7,7 +7,7 @@
 
 namespace cms {
 
-std::vector<std::string> PresetNames() { return {"default", "one_plan", "paper"}; }
+std::vector<std::string> PresetNames() { return {"default", "two_plans", "one_plan", "paper"}; }
 
 std::string PresetConfigText(const std::string& name) {
   // The graded grids (docs/online.md, "The stage grid"): `fine` stages of 12 ms, then 48 ms, then
@@ -26,15 +26,18 @@ std::string PresetConfigText(const std::string& name) {
   };
   if (name == "default") {
     // The built-in values (core/parameters.h, online/control_cycle.h, online/rti_controller.h), written
-    // out: 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), and the second plan on the wrist's mirror way,
-    // prepared on the second core, with beta = 0.01 while it is the second (docs/gap.md, "The
-    // Levenberg-Marquardt term").
+    // out: 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), one plan.
+    return graded(48, 20, 116) + "alternative_plan.enabled = 0\n";
+  }
+  if (name == "two_plans") {
+    // 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s) and the second plan on the wrist's mirror way, prepared
+    // on the second core, with beta = 0.01 while it is the second (docs/gap.md, "The Levenberg-Marquardt
+    // term").
     return graded(48, 60, 156) +
            "alternative_plan.enabled = 1\nalternative_plan.parallel = 1\nalternative_plan.levenberg_marquardt = 0.01\n";
   }
   if (name == "one_plan") {
-    // 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), one plan: the longest horizon that kept one plan to
-    // one way of turning the wrist on the references measured (docs/gap.md, "Local optima").
+    // 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), one plan: the setup the levers of docs/gap.md start from.
     return graded(16, 20, 92) + "alternative_plan.enabled = 0\n";
   }
   if (name == "paper") {
@@ -50,7 +53,7 @@ std::string PresetConfigText(const std::string& name) {
            "rti.max_sqp_iterations = 1\n"
            "alternative_plan.enabled = 0\n";
   }
-  throw InputError("--preset=" + name + ": unknown preset (expected default, one_plan or paper)");
+  throw InputError("--preset=" + name + ": unknown preset (expected default, two_plans, one_plan or paper)");
 }
 
 void ApplyPreset(const std::string& name, CmsParameters* params, ControlCycleOptions* options) {

@@ -66,6 +66,9 @@ DEFINE_string(restart_variant, "",
               "every reference, in this order");
 DEFINE_bool(list, false, "print the variants and their config keys, then exit");
 DEFINE_string(custom, "", "one more variant, custom, of --custom_preset: config keys separated by ';'");
+DEFINE_bool(live_timing, false,
+            "every variant's cycles a t_s apart on the steady clock, as live (ClosedLoopOptions::cycle_period_s); "
+            "the variants named _live have it anyway");
 DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, one_plan or paper)");
 DEFINE_double(end_hold, 10.0,
               "seconds of the reference's last sample held after its end for the offline optima (compared "
@@ -91,6 +94,7 @@ struct Variant {
   std::string preset;  // applied first
   std::string keys;    // then these
   std::string lever;   // what it changes
+  bool live_timing = false;  // a cycle every t_s on the steady clock (ClosedLoopOptions::cycle_period_s)
 };
 
 std::string Fine(int fine, int horizon_samples = 240, int m = 4) {
@@ -145,8 +149,13 @@ std::vector<Variant> Variants() {
       {"one_plan_beta0.01", "one_plan", "levenberg_marquardt = 0.01\n", "one plan with beta = 0.01"},
       {"one_plan_tightened", "one_plan", "tightening_alpha = 0.1\n", "one plan with the tightening of eq. (14)"},
       {"one_plan_sqp2", "one_plan", "rti.max_sqp_iterations = 2\n", "one plan, two Gauss-Newton iterations when they fit"},
-      {"default", "default", "",
-       "the default: 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), beta = 0.3, alpha = 0, two plans"},
+      {"default", "default", "", "the default: 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
+      {"two_plans", "two_plans", "",
+       "48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s) and two plans, here on one thread"},
+      {"two_plans_live", "two_plans", "alternative_plan.parallel = 1\n",
+       "two_plans as the live runtime runs it: the second plan on the worker thread, a cycle every t_s "
+       "(its run depends on the machine's load)",
+       true},
   };
 }
 
@@ -379,6 +388,7 @@ int Run() {
         ApplyControlCycleConfig(keys, &o.cycle);
         ApplyPlantConfig(keys, &o.plant);  // e.g. plant.position_noise = 0: the estimation's share
         keys.CheckAllUsed();
+        if (v.live_timing || FLAGS_live_timing) o.cycle_period_s = p.sample_time;
         // RunClosedLoop takes the filter and the RTI options from o itself, not from o.cycle.
         o.rti = o.cycle.rti;
         o.kalman = o.cycle.kalman;

@@ -42,7 +42,7 @@ DEFINE_string(runs_dir, "",
 DEFINE_string(plant_config, "",
               "config file (core model keys) for the simulated plant only (its vibration model and delays); "
               "default: the controller's model");
-DEFINE_string(preset, "default", "controller setup of the table: default, one_plan or paper (docs/online.md, \"Presets\")");
+DEFINE_string(preset, "default", "controller setup of the table: default, two_plans, one_plan or paper (docs/online.md, \"Presets\")");
 DEFINE_string(beside, "",
               "a second controller setup (a preset name, e.g. paper) whose errors each table shows beside the first's "
               "(its runs are not written to --runs_dir)");

@@ -35,7 +35,7 @@ DEFINE_string(log, "", "the session's log (HDF5: the Trajectory layout plus /liv
 DEFINE_string(config, "",
               "parameter file (core keys, kalman.*, guard.*, supervisor.*, cycle.*, rti.*, rsi.sign, rsi.offset)");
 DEFINE_string(warm_start, "", "offline solution of the --reference recording to start cueing on");
-DEFINE_string(preset, "default", "controller setup before --config: default, one_plan or paper (docs/online.md, \"Presets\")");
+DEFINE_string(preset, "default", "controller setup before --config: default, two_plans, one_plan or paper (docs/online.md, \"Presets\")");
 DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle (warns if not permitted)");
 DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
 DEFINE_int32(worker_cpu, 0, "CPU of the second plan's worker thread with --realtime (alternative_plan.parallel = 1)");
@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     if (FLAGS_realtime && two_plans.enabled && two_plans.parallel && FLAGS_worker_cpu == FLAGS_cpu) {
       // Both at SCHED_FIFO on one CPU, the cycle's wait for the second plan would keep it from running.
       return Fail("--worker_cpu must differ from --cpu with --realtime and two plans in parallel "
-                  "(alternative_plan.parallel = 1, the default); --preset=one_plan needs one CPU");
+                  "(alternative_plan.parallel = 1, as in --preset=two_plans)");
     }
     if (!FLAGS_reference.empty()) {
       recording = cms::ReadRecording(FLAGS_reference);

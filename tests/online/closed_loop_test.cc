@@ -124,7 +124,7 @@ class BestAchievable {
   double optimum_ = 0.0;
 };
 
-// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the default measures 0.996
+// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the default measures 1.003
 // and the paper's setup 1.56.
 TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
   constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
@@ -236,18 +236,24 @@ TEST(ClosedLoop, ApplyPresetSetsTheOptionsTheRunUses) {
   EXPECT_EQ(p.horizon, 60);
   EXPECT_EQ(options.kalman.initial_std_q, ClosedLoopOptions::TightPrior().initial_std_q);
   EXPECT_FALSE(options.cycle.alternative.enabled);
-  ApplyPreset("default", &p, &options);
+  ApplyPreset("two_plans", &p, &options);
   EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
-  EXPECT_EQ(p.horizon, DefaultParameters().horizon);
+  EXPECT_EQ(p.horizon, 156);
   EXPECT_EQ(p.fine_stages, 48);
   EXPECT_EQ(p.coarse_stages, 60);
   EXPECT_NEAR(p.horizon_time(), 8.64, 1e-12);
   EXPECT_TRUE(options.cycle.alternative.enabled);
   EXPECT_TRUE(options.cycle.alternative.parallel);
   ApplyPreset("one_plan", &p, &options);
-  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
   EXPECT_EQ(p.horizon, 92);
   EXPECT_EQ(p.fine_stages, 16);
+  EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
+  EXPECT_FALSE(options.cycle.alternative.enabled);
+  ApplyPreset("two_plans", &p, &options);
+  ApplyPreset("default", &p, &options);
+  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
+  EXPECT_EQ(p.horizon, DefaultParameters().horizon);
+  EXPECT_EQ(p.fine_stages, 48);
   EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
   EXPECT_FALSE(options.cycle.alternative.enabled);  // every preset sets it
   EXPECT_THROW(ApplyPreset("nonesuch", &p, &options), InputError);

@@ -131,16 +131,15 @@ TEST(TwoPlans, SwapPlanWithExchangesThePlansAndKeepsEachCommandState) {
 
 TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   ControlCycleOptions o;
-  o.alternative.enabled = false;  // the key turns it on again (both are on by default)
   ConfigFile config = ConfigFile::Parse(
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
-      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 0\n"
+      "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
       "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
   EXPECT_TRUE(o.alternative.enabled);
-  EXPECT_FALSE(o.alternative.parallel);
+  EXPECT_TRUE(o.alternative.parallel);
   EXPECT_DOUBLE_EQ(o.alternative.margin, 0.05);
   EXPECT_EQ(o.alternative.check_interval, 10);
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
@@ -354,12 +353,14 @@ TEST(TwoPlans, TheSecondPlanStandsInForARefusedQpAndBothRefusedFallBack) {
   EXPECT_EQ(out.rti_status, RtiStatus::kFallback) << "sample " << i;
 }
 
-// The paper battery's lateral doublet of 2 m/s^2, 3 s, on the default's 8.64 s horizon: one plan turns
-// the wrist the way that cms_offline's start also finds, and tracks about three times worse than the
-// other way (docs/gap.md, "Two plans"). The second plan finds the other way. SM on the ideal plant, no
-// IMU noise (the felt error).
+// The paper battery's lateral doublet of 2 m/s^2, 3 s, on the 8.64 s horizon of --preset=two_plans (the
+// default's grid with 60 coarse stages): one plan turns the wrist the way that cms_offline's start also
+// finds, and tracks about three times worse than the other way (docs/gap.md, "Two plans"). The second
+// plan finds the other way. SM on the ideal plant, no IMU noise (the felt error).
 TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWrist) {
-  const CmsParameters p = DefaultParameters();
+  CmsParameters p = DefaultParameters();
+  p.coarse_stages = 60;
+  p.horizon = 156;
   Recording reference;
   for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
     if (entry.file_name == "f_y_doublet_A2_D3.h5") reference = MakeSyntheticSignal(entry.options);
