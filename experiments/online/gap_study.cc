@@ -69,7 +69,7 @@ DEFINE_string(custom, "", "one more variant, custom, of --custom_preset: config 
 DEFINE_bool(live_timing, false,
             "every variant's cycles a t_s apart on the steady clock, as live (ClosedLoopOptions::cycle_period_s); "
             "the variants named _live have it anyway");
-DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, one_plan or paper)");
+DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, two_plans, one_plan or paper)");
 DEFINE_double(end_hold, 10.0,
               "seconds of the reference's last sample held after its end for the offline optima (compared "
               "over the original samples; 0: the recording as it is; docs/gap.md, \"The recording's end\")");
@@ -104,8 +104,8 @@ std::string Fine(int fine, int horizon_samples = 240, int m = 4) {
 
 // The levers of docs/gap.md. Each lever but the default and the paper's setup is measured on the paper's
 // grid with the advanced step (preset paper, rti.advanced_step = 1, written out below), so that it
-// changes one thing from there; one plan's own levers start from one plan (--preset=one_plan). The horizon stays 2.88 s
-// (240 samples) unless the lever is N.
+// changes one thing from there; one plan's own levers start from one plan (--preset=one_plan). The
+// horizon stays 2.88 s (240 samples) unless the lever is N.
 std::vector<Variant> Variants() {
   const std::string base = "rti.advanced_step = 1\n";  // over preset paper
   const std::string long_keys = "levenberg_marquardt = 0.01\ntightening_alpha = 0\n";

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -382,6 +383,26 @@ TEST(ClosedLoop, RowsSatisfyTheOneStepDynamics) {
   }
   EXPECT_EQ(run.timing_preparation.size(), run.time.size());
   EXPECT_EQ(run.y_measured.rows(), run.time.size());
+}
+
+// With a cycle period the cycles follow the steady clock, as live: the run takes at least its samples'
+// time and, with one plan (nothing on another thread), gives the same motion to the last bit.
+TEST(ClosedLoop, ACyclePeriodPacesTheRunAndLeavesOnePlansMotionAlone) {
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = FirstSeconds(LoadBundledRecording(p.sample_time), 0.6);
+  ClosedLoopOptions options;
+  const Trajectory back_to_back = RunClosedLoop(p, reference, options);
+  options.cycle_period_s = p.sample_time;
+  const auto start = std::chrono::steady_clock::now();
+  const Trajectory paced = RunClosedLoop(p, reference, options);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(wall, (reference.size() - 1) * p.sample_time);
+  EXPECT_EQ(paced.q, back_to_back.q);
+  EXPECT_EQ(paced.u, back_to_back.u);
+  options.cycle_period_s = -0.012;
+  EXPECT_THROW(RunClosedLoop(p, reference, options), InputError);
+  options.cycle_period_s = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(RunClosedLoop(p, reference, options), InputError);
 }
 
 TEST(ClosedLoop, RejectsAReferenceAtAnotherSampleTime) {
