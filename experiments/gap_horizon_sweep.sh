@@ -15,8 +15,8 @@ shift || true
 counts=${*:-25 30 35 40 45 50 60 80 100}
 bin=build/bin
 mkdir -p "$out/refs"
-[ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
-references="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
+source experiments/maneuvers.sh
+references=$(battery55_references "$out" "$bin")
 files=()
 for c in $counts; do
   # One plan's 16 fine and 56 stages of 48 ms, then c coarse stages of 96 ms.

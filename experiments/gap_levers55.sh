@@ -26,20 +26,9 @@ out=${1:-out/gap_levers55}
 shift || true
 only=" $* "
 bin=build/bin
-mkdir -p "$out/refs/fresh"
-[ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
-battery55="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
-fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
-       omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2 f_z:doublet:1.5:2)
-fresh12=""
-for f in "${fresh[@]}"; do
-  IFS=: read -r channel shape amplitude duration <<< "$f"
-  file="$out/refs/fresh/${channel}_${shape}_A${amplitude}_D${duration}.h5"
-  [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
-    --duration="$duration" --out="$file" > /dev/null
-  fresh12="$fresh12$file,"
-done
-fresh12="${fresh12}dlc:45,dlc:65,dlc:85"
+source experiments/maneuvers.sh
+battery55=$(battery55_references "$out" "$bin")
+fresh12=$(fresh12_references "$out" "$bin")
 terminal="v_max_terminal = 1.47, 1.18, 0.975, 1.18, 1.3, 1.3, 2.053, 0.01;w_v_terminal = 1, 1, 1, 1, 1, 1, 1, 5000"
 two="alternative_plan.enabled = 1"
 setups=(

@@ -17,27 +17,18 @@ cd "$(dirname "$0")/.."
 out=${1:-out/two_plans_study}
 bin=build/bin
 two="horizon = 132;coarse_stages = 60;alternative_plan.enabled = 1"
-mkdir -p "$out/refs/fresh"
-[ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
+mkdir -p "$out/refs"
 [ -f "$out/refs/city60.h5" ] || "$bin/cms_signal" --bundled --out="$out/refs/city60.h5" > /dev/null
 [ -f "$out/refs/city332.h5" ] || "$bin/make_long_reference" --duration=332 --out="$out/refs/city332.h5" > /dev/null
 # 1.
-battery55="$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
+source experiments/maneuvers.sh
+battery55=$(battery55_references "$out" "$bin")
 "$bin/cms_gap_study" --references="$battery55" --variants=one_plan --custom_preset=one_plan --custom="$two" --pairs=am:vibration \
   --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" --out="$out/am55.csv" \
   --progress=false > "$out/am55.log"
 # 2.
-fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
-       omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2 f_z:doublet:1.5:2)
-references=""
-for f in "${fresh[@]}"; do
-  IFS=: read -r channel shape amplitude duration <<< "$f"
-  file="$out/refs/fresh/${channel}_${shape}_A${amplitude}_D${duration}.h5"
-  [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
-    --duration="$duration" --out="$file" > /dev/null
-  references="$references$file,"
-done
-"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=one_plan --custom_preset=one_plan --custom="$two" \
+fresh12=$(fresh12_references "$out" "$bin")
+"$bin/cms_gap_study" --references="$fresh12" --variants=one_plan --custom_preset=one_plan --custom="$two" \
   --pairs=sm:ideal --yardstick_restart --restart_variant=one_plan --yardstick_dir="$out/yardsticks" \
   --out="$out/fresh.csv" --progress=false > "$out/fresh.log"
 # 3.
@@ -51,7 +42,7 @@ study="$study,$b/f_y_doublet_A4_D1.h5,$out/refs/city332.h5"
 "$bin/cms_gap_study" --references="$battery55" --variants=one_plan --custom_preset=one_plan --custom="$two" --pairs=sm:ideal \
   --yardstick_restart --restart_variant=one_plan,custom --yardstick_dir="$out/yardsticks" --out="$out/best3_55.csv" \
   --progress=false > "$out/best3_55.log"
-"$bin/cms_gap_study" --references="${references}dlc:45,dlc:65,dlc:85" --variants=one_plan --custom_preset=one_plan --custom="$two" \
+"$bin/cms_gap_study" --references="$fresh12" --variants=one_plan --custom_preset=one_plan --custom="$two" \
   --pairs=sm:ideal --yardstick_restart --restart_variant=one_plan,custom --yardstick_dir="$out/yardsticks" \
   --out="$out/best3_fresh.csv" --progress=false > "$out/best3_fresh.log"
 for name in am55 fresh best3_55 best3_fresh; do

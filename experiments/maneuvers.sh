@@ -1,0 +1,30 @@
+# The maneuver sets of docs/gap.md, for the experiment scripts to source (not to run):
+#   battery55_references OUT_DIR BIN   the paper's 48 test signals (cms_signal --battery, built into
+#                                      OUT_DIR/refs/battery once) and the double lane change at 40-100 km/h
+#                                      ("The horizon on 55 maneuvers")
+#   fresh12_references OUT_DIR BIN     the 12 maneuvers that no choice was made on: amplitudes and
+#                                      durations between the battery's (built into OUT_DIR/refs/fresh
+#                                      once) and the lane change at 45, 65 and 85 km/h ("Two plans")
+# Each prints the comma-separated --references of cms_gap_study.
+
+battery55_references() {
+  local out=$1 bin=$2
+  [ -d "$out/refs/battery" ] || "$bin/cms_signal" --battery --out_dir="$out/refs/battery" > /dev/null
+  echo "$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
+}
+
+fresh12_references() {
+  local out=$1 bin=$2 list="" f channel shape amplitude duration file
+  local fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
+               omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2
+               f_z:doublet:1.5:2)
+  mkdir -p "$out/refs/fresh"
+  for f in "${fresh[@]}"; do
+    IFS=: read -r channel shape amplitude duration <<< "$f"
+    file="$out/refs/fresh/${channel}_${shape}_A${amplitude}_D${duration}.h5"
+    [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
+      --duration="$duration" --out="$file" > /dev/null
+    list="$list$file,"
+  done
+  echo "${list}dlc:45,dlc:65,dlc:85"
+}
