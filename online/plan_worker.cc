@@ -34,6 +34,7 @@ PlanWorker::~PlanWorker() {
 }
 
 void PlanWorker::Start() {
+  if (!pinned_) KeepOffCallersCpu();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (pending_) throw std::logic_error("PlanWorker::Start: the previous job is still running");
@@ -79,6 +80,18 @@ std::int64_t PlanWorker::job_allocations() const {
   return job_allocations_;
 }
 
+// Two system calls when the caller has moved to another CPU since the last Start(), one otherwise (none
+// with a vDSO getcpu); no allocation.
+void PlanWorker::KeepOffCallersCpu() {
+  const int cpu = ::sched_getcpu();
+  if (cpu < 0 || cpu == excluded_cpu_) return;
+  cpu_set_t set;
+  if (::sched_getaffinity(0, sizeof(set), &set) != 0) return;
+  CPU_CLR(cpu, &set);
+  if (CPU_COUNT(&set) == 0) return;  // the caller may only run on one CPU: the worker shares it
+  if (::pthread_setaffinity_np(thread_.native_handle(), sizeof(set), &set) == 0) excluded_cpu_ = cpu;
+}
+
 std::string PlanWorker::EnterRealtime(int priority, int cpu) {
   sched_param sp{};
   sp.sched_priority = priority;
@@ -89,6 +102,7 @@ std::string PlanWorker::EnterRealtime(int priority, int cpu) {
   CPU_ZERO(&set);
   CPU_SET(cpu, &set);
   const int ra = ::pthread_setaffinity_np(thread_.native_handle(), sizeof(set), &set);
+  if (ra == 0) pinned_ = true;
   report += ra == 0 ? "; CPU " + std::to_string(cpu)
                     : std::string("; CPU affinity not permitted (") + std::strerror(ra) + ")";
   return report;

@@ -5,6 +5,13 @@
 // the worker, WaitUntil() waits for it with a deadline; neither allocates (a mutex and two condition
 // variables: futexes). One job at a time: Start() requires the worker to be idle. The destructor waits
 // for a running job and joins the thread.
+//
+// Start() keeps the worker off the CPU the caller runs on (its affinity: the caller's CPUs but that one,
+// set again only when the caller has moved), unless EnterRealtime() pinned it. Left to the scheduler, a
+// woken worker may be queued on its waker's CPU although another one is idle (wake-affine placement; seen
+// on a 2-CPU virtual machine whose CPUs share no cache level), and then it either shares that CPU with
+// the cycle's preparation or waits for the cycle's spin to end: two plans took the time of both plans
+// one after the other, and more (docs/online.md, "Two plans").
 #pragma once
 
 #include <chrono>
@@ -28,8 +35,8 @@ class PlanWorker {
   PlanWorker(const PlanWorker&) = delete;
   PlanWorker& operator=(const PlanWorker&) = delete;
 
-  // Runs the job once on the worker. Throws std::logic_error if a job is still running (a programming
-  // error: check busy() first).
+  // Runs the job once on the worker, off the caller's CPU if the caller may run on another one. Throws
+  // std::logic_error if a job is still running (a programming error: check busy() first).
   void Start();
   // Waits until the job has finished or the deadline has passed; true if it has finished (the worker is
   // then idle). An exception the job threw is rethrown here.
@@ -51,6 +58,7 @@ class PlanWorker {
 
  private:
   void Loop();
+  void KeepOffCallersCpu();
 
   std::function<void()> job_;
   mutable std::mutex mutex_;
@@ -59,6 +67,8 @@ class PlanWorker {
   bool pending_ = false;  // Start() called, job not finished
   std::atomic<bool> running_{false};  // pending_, readable without the mutex (WaitUntil's spin)
   bool stop_ = false;
+  bool pinned_ = false;     // EnterRealtime set the worker's CPU
+  int excluded_cpu_ = -1;   // the CPU the worker's affinity leaves out (the caller's at the last Start)
   std::exception_ptr error_;
   std::int64_t (*allocation_count_)() = nullptr;
   std::int64_t job_allocations_ = 0;

@@ -1,8 +1,11 @@
 // The worker thread of two plans (online/plan_worker.h): one job at a time, the deadline of its wait,
-// the job's exception at the wait, and no allocation in Start() and WaitUntil().
+// the job's exception at the wait, no allocation in Start() and WaitUntil(), and the job off the
+// caller's CPU.
 #include "online/plan_worker.h"
 
 #include <gtest/gtest.h>
+
+#include <sched.h>
 
 #include <atomic>
 #include <chrono>
@@ -82,6 +85,39 @@ TEST(PlanWorker, StartAndWaitNeverAllocateOnEitherThread) {
   EXPECT_EQ(guard.allocations(), 0) << guard.Report();
   EXPECT_EQ(worker.job_allocations(), 0);
   EXPECT_EQ(runs, 201);
+}
+
+// The job runs off the CPU the caller was on at Start(), wherever the scheduler would have queued the
+// woken worker (starts during which the caller moved are not judged; it rarely moves at all). Without
+// the worker's affinity, about 65 of these 100 jobs ran on the caller's CPU on a 2-CPU virtual machine.
+TEST(PlanWorker, TheJobRunsOffTheCallersCpu) {
+  cpu_set_t all;
+  ASSERT_EQ(::sched_getaffinity(0, sizeof(all), &all), 0);
+  if (CPU_COUNT(&all) < 2) GTEST_SKIP() << "needs 2 CPUs; this process may run on " << CPU_COUNT(&all);
+  // As in cycles of two plans: both threads work on after the start (1 ms each), then sleep.
+  const auto work = [] {
+    const auto until = Clock::now() + std::chrono::milliseconds(1);
+    while (Clock::now() < until) {
+    }
+  };
+  std::atomic<int> job_cpu{-1};
+  PlanWorker worker([&] {
+    work();
+    job_cpu = ::sched_getcpu();
+  });
+  int judged = 0;
+  for (int i = 0; i < 100; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(8));  // the rest of a 12 ms cycle
+    const int before = ::sched_getcpu();
+    worker.Start();
+    work();
+    const int after = ::sched_getcpu();
+    ASSERT_TRUE(worker.WaitUntil(Clock::now() + kLongWait));
+    if (before != after) continue;
+    ++judged;
+    EXPECT_NE(job_cpu.load(), before) << "start " << i;
+  }
+  EXPECT_GE(judged, 50);
 }
 
 TEST(PlanWorker, TheDestructorWaitsForARunningJob) {
