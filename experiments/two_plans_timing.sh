@@ -6,7 +6,8 @@
 # the checks without waiting for a distinct mirror (alternative_plan.wait_for_distinct_mirror = 0), and
 # --preset=one_plan; AM on the vibrating plant and SM on the ideal one, one run at a time; then a
 # markdown table of step p50 / p99 / max, feedback p99, the gap, the late second plans, the cycles that
-# waited for a distinct mirror and the second plan's starts. Step times depend on the machine's load:
+# waited for a distinct mirror, the second plan's starts and the mean interior-point iterations per step
+# of the plan's and the second controller's QPs. Step times depend on the machine's load:
 # run it on an otherwise idle machine with 2 cores or more.
 # Usage: bash experiments/two_plans_timing.sh [OUT_DIR]
 # Needs a build (bash scripts/setup.sh); the 12 ms optima are solved once and kept in OUT_DIR/yardsticks.
@@ -38,8 +39,8 @@ done
 import csv, glob, sys
 import h5py
 out, names = sys.argv[1], sys.argv[2:]
-print("| setup | reference | model | step p50 / p99 / max [ms] | feedback p99 [ms] | gap | second plan late | waiting | starts |")
-print("|---|---|---|---|---|---|---|---|---|")
+print("| setup | reference | model | step p50 / p99 / max [ms] | feedback p99 [ms] | gap | second plan late | waiting | starts | QP iterations: plan / second |")
+print("|---|---|---|---|---|---|---|---|---|---|")
 for name in names:
     for row in csv.DictReader(open(f"{out}/{name}.csv")):
         run = glob.glob(f"{out}/runs_{name}/*_{row['reference']}_{row['model']}_{row['plant']}.h5")[0]
@@ -47,8 +48,11 @@ for name in names:
         late = f"{int(attrs['alternative_late'])} of {int(attrs['steps'])}" if "alternative_late" in attrs else ""
         waits = f"{int(attrs['alternative_waits'])}" if "alternative_waits" in attrs else ""
         starts = f"{int(attrs['alternative_restarts'])}" if "alternative_restarts" in attrs else ""
+        iterations = f"{float(attrs['mean_qp_iterations']):.1f}"
+        if "alternative_mean_qp_iterations" in attrs:
+            iterations += f" / {float(attrs['alternative_mean_qp_iterations']):.1f}"
         print(f"| {name} | {row['reference']} | {row['model']} {row['plant']} | {float(row['step_p50_ms']):.2f} / "
               f"{float(row['step_p99_ms']):.2f} / {float(row['step_max_ms']):.2f} | "
-              f"{float(row['feedback_p99_ms']):.3f} | {float(row['gap']):.3f} | {late} | {waits} | {starts} |")
+              f"{float(row['feedback_p99_ms']):.3f} | {float(row['gap']):.3f} | {late} | {waits} | {starts} | {iterations} |")
 PY
 echo "wrote $out/steps.md"

@@ -194,6 +194,11 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     out.numeric_attributes["alternative_restarts"] = static_cast<double>(cycle.alternative_restarts());
     out.numeric_attributes["alternative_late"] = static_cast<double>(cycle.alternative_late());
     out.numeric_attributes["alternative_waits"] = static_cast<double>(cycle.alternative_waits());
+    // The interior-point iterations of the second controller's QPs, per step it took (the plans are
+    // exchanged between the controllers, the counts stay with the controller).
+    const RtiSummary& as = cycle.alternative().summary();
+    out.numeric_attributes["alternative_mean_qp_iterations"] =
+        as.steps > 0 ? static_cast<double>(as.qp_iteration_total) / as.steps : 0.0;
   }
   out.numeric_attributes["sample_time"] = params.sample_time;
   out.string_attributes["supervisor_state"] = ToString(sup.state());

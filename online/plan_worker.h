@@ -8,10 +8,10 @@
 //
 // Start() keeps the worker off the CPU the caller runs on (its affinity: the caller's CPUs but that one,
 // set again only when the caller has moved), unless EnterRealtime() pinned it. Left to the scheduler, a
-// woken worker may be queued on its waker's CPU although another one is idle (wake-affine placement; seen
-// on a 2-CPU virtual machine whose CPUs share no cache level), and then it either shares that CPU with
-// the cycle's preparation or waits for the cycle's spin to end: two plans took the time of both plans
-// one after the other, and more (docs/online.md, "Two plans").
+// woken worker may be queued on its waker's CPU although another one is idle (wake-affine placement;
+// seen on a 2-CPU virtual machine that reports no cache topology to its kernel), and then it either
+// shares that CPU with the cycle's preparation or waits for the cycle's spin to end: two plans took the
+// time of both plans one after the other, and more (docs/online.md, "Two plans").
 #pragma once
 
 #include <chrono>

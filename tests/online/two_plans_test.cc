@@ -400,6 +400,10 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
   EXPECT_EQ(parallel_run.numeric_attributes.at("alternative_swaps"),
             two_run.numeric_attributes.at("alternative_swaps"));
   EXPECT_EQ(parallel_run.numeric_attributes.at("alternative_late"), 0.0);
+  // The second controller's QP iterations per step: at least one, and the same on either thread.
+  EXPECT_GE(two_run.numeric_attributes.at("alternative_mean_qp_iterations"), 1.0);
+  EXPECT_EQ(parallel_run.numeric_attributes.at("alternative_mean_qp_iterations"),
+            two_run.numeric_attributes.at("alternative_mean_qp_iterations"));
 }
 
 // Two plans in parallel whose second plan is slowed to `slow_second` [s] per preparation against a
