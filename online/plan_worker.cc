@@ -80,8 +80,8 @@ std::int64_t PlanWorker::job_allocations() const {
   return job_allocations_;
 }
 
-// Two system calls when the caller has moved to another CPU since the last Start(), one otherwise (none
-// with a vDSO getcpu); no allocation.
+// No system call while the caller stays on its CPU (sched_getcpu reads it from the vDSO or rseq where
+// the kernel provides them), two when it has moved since the last Start(); no allocation.
 void PlanWorker::KeepOffCallersCpu() {
   const int cpu = ::sched_getcpu();
   if (cpu < 0 || cpu == excluded_cpu_) return;
