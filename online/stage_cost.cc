@@ -1,5 +1,6 @@
 #include "online/stage_cost.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/axis_dynamics.h"
@@ -72,6 +73,19 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& t, OutputSo
   }
   if (count == 0) throw InputError("no trajectory row in the time window");
   return sum / count;
+}
+
+Trajectory ImuAlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay) {
+  int max_delay = 0;
+  for (const int d : delay) max_delay = std::max(max_delay, d);
+  const Eigen::Index n = run.time.size() - max_delay;
+  if (n < 1) throw InputError("the run is shorter than the plant's delay");
+  Trajectory out;
+  out.time = run.time.head(n);
+  out.y_reference = run.y_reference.topRows(n);
+  out.y_measured.resize(n, kNy);
+  for (int c = 0; c < kNy; ++c) out.y_measured.col(c) = run.y_measured.col(c).segment(delay[c], n);
+  return out;
 }
 
 double CommandChatter(const Trajectory& t, int* axis) {

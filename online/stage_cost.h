@@ -10,6 +10,7 @@
 // which does not depend on the sample time. The terminal cost l_N is not included.
 #pragma once
 
+#include <array>
 #include <limits>
 
 #include "core/parameters.h"
@@ -45,6 +46,17 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& trajectory,
                       OutputSource source = OutputSource::kModel,
                       double t_begin = -std::numeric_limits<double>::infinity(),
                       double t_end = std::numeric_limits<double>::infinity());
+
+// The run's IMU aligned with the reference: channel c of row i is the IMU (/y_measured) at row i + d_c,
+// d_c the plant's pure delay of that channel in samples (PlantSimulator::delay_samples(); docs/model.md,
+// "Vibration model": 8, 6, 6 for f and 6 for omega_H at 12 ms, none on the ideal plant), as the paper's
+// Table V shifts its measurements by the identified delay. The pure delay is part of the identified
+// response from command to measurement; no controller here models it, and an offline optimum (a
+// model's output) has none, so the unaligned IMU would count 72-96 ms of lag as tracking error. The
+// result has /time, /y_reference and /y_measured of the first n - max d_c rows (the last have no
+// aligned IMU), for MeanOutputCost(..., OutputSource::kMeasured). Throws InputError if the run is not
+// longer than the largest delay.
+Trajectory ImuAlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay);
 
 // The command's chatter: the largest over the axes of the RMS of (u_{i+1} - 2 u_i + u_{i-1}) / 4 over the
 // rows of /u (m/s^2 or rad/s^2). For u_i = s_i + a (-1)^i about a smooth s it is a: the amplitude of an

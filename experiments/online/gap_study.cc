@@ -194,25 +194,6 @@ Reference LoadReference(const std::string& spec, double sample_time) {
   return r;
 }
 
-// The run's IMU aligned with the reference: channel c of row i is the IMU at row i + d_c, d_c the
-// plant's pure delay of that channel in samples (docs/model.md, "Vibration model": 8, 6, 6 for f and 6
-// for omega_H at 12 ms, none on the ideal plant), as the paper's Table V shifts its measurements by the
-// identified delay. The pure delay is part of the identified response from command to measurement; no
-// controller here models it, and the yardstick (a model's output) has none, so the unaligned IMU would
-// count 72-96 ms of lag as tracking error. The last max d_c rows, which have no aligned IMU, are dropped.
-Trajectory AlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay) {
-  int max_delay = 0;
-  for (const int d : delay) max_delay = std::max(max_delay, d);
-  const Eigen::Index n = run.time.size() - max_delay;
-  if (n < 1) throw InputError("the run is shorter than the plant's delay");
-  Trajectory out;
-  out.time = run.time.head(n);
-  out.y_reference = run.y_reference.topRows(n);
-  out.y_measured.resize(n, kNy);
-  for (int c = 0; c < kNy; ++c) out.y_measured.col(c) = run.y_measured.col(c).segment(delay[c], n);
-  return out;
-}
-
 // A fingerprint of a closed-loop run (64-bit FNV-1a over the bytes of its q, v and u), 16 hex digits: a
 // restart's optimum is cached per run, so that a variant whose run changed (a new default, other keys
 // under the name custom) is solved again rather than given an optimum started from another run.
@@ -407,7 +388,7 @@ int Run() {
                                    ToString(plant) + ".h5");
         }
         const Trajectory felt =
-            AlignedWithReference(run, PlantSimulator(p, o.plant, p.x_neutral()).delay_samples());
+            ImuAlignedWithReference(run, PlantSimulator(p, o.plant, p.x_neutral()).delay_samples());
         const double t_end = felt.time(felt.time.size() - 1);
         if (vi < restart_count) restart_runs.push_back(run);
         if (!have_best && vi + 1 >= restart_count) {

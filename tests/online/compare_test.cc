@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -106,6 +107,34 @@ TEST(MeanStageCost, AveragesOverRowsAndWindow) {
   const Trajectory fine = MakeTrajectory(13, 0.003, error);
   const Trajectory coarse = MakeTrajectory(4, 0.012, error);
   EXPECT_NEAR(MeanStageCost(p, fine, p.x_neutral()), MeanStageCost(p, coarse, p.x_neutral()), kExact);
+}
+
+// An IMU that lags the reference by each channel's delay is aligned to it exactly: row i of channel c
+// is the IMU at row i + d_c, and the rows past the end of the largest delay are dropped.
+TEST(ImuAlignedWithReference, ShiftsEachChannelByItsDelay) {
+  const CmsParameters p = DefaultParameters();
+  constexpr int kRows = 40;
+  const std::array<int, kNy> delay = {8, 6, 6, 6, 6, 0};
+  Trajectory run = MakeTrajectory(kRows, 0.012, VecY::Zero());
+  run.y_measured.resize(kRows, kNy);
+  for (int i = 0; i < kRows; ++i) {
+    for (int c = 0; c < kNy; ++c) {
+      run.y_reference(i, c) = std::sin(0.3 * i + c);
+      run.y_measured(i, c) = std::sin(0.3 * (i - delay[c]) + c);  // the reference d_c rows late
+    }
+  }
+  EXPECT_GT(MeanOutputCost(p, run, OutputSource::kMeasured), 0.1);
+  const Trajectory aligned = ImuAlignedWithReference(run, delay);
+  ASSERT_EQ(aligned.time.size(), kRows - 8);
+  EXPECT_EQ(aligned.time(kRows - 9), run.time(kRows - 9));
+  EXPECT_NEAR(MeanOutputCost(p, aligned, OutputSource::kMeasured), 0.0, kExact);
+  EXPECT_EQ(aligned.y_measured(0, 0), run.y_measured(8, 0));
+  EXPECT_EQ(aligned.y_measured(0, 5), run.y_measured(0, 5));
+  // No delay: the run's own rows.
+  const Trajectory same = ImuAlignedWithReference(run, {});
+  EXPECT_EQ(same.y_measured, run.y_measured);
+  // A run no longer than the delay has no aligned row.
+  EXPECT_THROW(ImuAlignedWithReference(MakeTrajectory(8, 0.012, VecY::Zero()), delay), InputError);
 }
 
 TEST(CommandChatter, IsTheAmplitudeOfAnAlternatingAcceleration) {
