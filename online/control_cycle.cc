@@ -26,11 +26,13 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
     return false;
   }
   const AlternativePlanOptions& a = alternative;
-  if (!(a.margin >= 0.0 && a.margin < 1.0) || a.check_interval < 1 || !(a.distinct_wrist > 0.0) ||
+  if (!(a.margin >= 0.0 && a.margin < 1.0) || a.check_interval < 1 || a.confirmations < 1 ||
+      !(a.immediate_margin >= 0.0 && a.immediate_margin < 1.0) || !(a.distinct_wrist > 0.0) ||
       !std::isfinite(a.distinct_wrist) || !(a.useless_ratio > 1.0) || !std::isfinite(a.levenberg_marquardt)) {
     if (why) {
-      *why = "alternative plan: margin must be in [0, 1), check_interval >= 1, distinct_wrist finite and > 0, "
-             "useless_ratio > 1, levenberg_marquardt finite";
+      *why = "alternative plan: margin must be in [0, 1), check_interval >= 1, confirmations >= 1, "
+             "immediate_margin in [0, 1), distinct_wrist finite and > 0, useless_ratio > 1, "
+             "levenberg_marquardt finite";
     }
     return false;
   }
@@ -138,6 +140,15 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     a.margin = v;
   }
   count("alternative_plan.check_interval", 1, &a.check_interval);
+  count("alternative_plan.confirmations", 1, &a.confirmations);
+  const std::string immediate = "alternative_plan.immediate_margin";
+  if (config.Has(immediate)) {
+    const double v = config.TakeScalar(immediate);
+    if (!(v >= 0.0 && v < 1.0)) {
+      throw ConfigError(config.Where(immediate) + ": key '" + immediate + "' must be in [0, 1)");
+    }
+    a.immediate_margin = v;
+  }
   const std::string beta = "alternative_plan.levenberg_marquardt";
   if (config.Has(beta)) {
     const double v = config.TakeScalar(beta);
@@ -206,6 +217,7 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
   alternative_late_in_flight_ = alternative_step_deferred_ = false;
   alternative_restart_pending_ = true;
   samples_since_check_ = 0;
+  alternative_lower_count_ = 0;
   kalman_.Reset(x_initial);
   guard_ = MeasurementGuard(options_.guard);
   supervisor_ = Supervisor(options_.supervisor, initial);
@@ -294,6 +306,7 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
     }
     alternative_restart_pending_ = false;
     samples_since_check_ = 0;
+    alternative_lower_count_ = 0;
     ++alternative_restarts_;
   }
   if (alternative_.tracking_mode() != TrackingMode::kOutput) alternative_.SetTrackingMode(TrackingMode::kOutput);
@@ -357,10 +370,14 @@ void ControlCycle<Model>::FinishAlternative(const std::vector<VecY>& preview,
   // stands in for a plan whose QP was refused, whatever the objectives, so that one plan's failed QP
   // is no failure while the other's was accepted.
   const bool plan_refused = !controller_.prepared_step_accepted();
-  if (alternative_.prepared_step_accepted() && std::isfinite(j_alternative) &&
-      (plan_refused || j_alternative < (1.0 - a.margin) * j_plan)) {
+  const bool usable = alternative_.prepared_step_accepted() && std::isfinite(j_alternative);
+  const bool lower = usable && j_alternative < (1.0 - a.margin) * j_plan;
+  alternative_lower_count_ = lower ? alternative_lower_count_ + 1 : 0;
+  const bool far_lower = lower && j_alternative < (1.0 - a.immediate_margin) * j_plan;
+  if (usable && (plan_refused || far_lower || alternative_lower_count_ >= a.confirmations)) {
     controller_.SwapPlanWith(alternative_);
     ++alternative_swaps_;
+    alternative_lower_count_ = 0;
     return;
   }
   if (++samples_since_check_ < a.check_interval) return;

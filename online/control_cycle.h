@@ -57,6 +57,12 @@ struct AlternativePlanOptions {
   bool enabled = false;
   bool parallel = false;
   double margin = 0.02;
+  // An exchange on a small lead waits until the second plan has been lower by `margin` in this many
+  // compared cycles in a row (1: at the first); one lower by `immediate_margin` (a fraction) or more,
+  // and by `margin`, is taken at once. Right after a start on the mirror way the second plan's objective falls
+  // fast and can dip a few per cent below the plan's for some cycles before it settles above it.
+  int confirmations = 1;
+  double immediate_margin = 0.2;
   int check_interval = 21;
   double distinct_wrist = 0.2;
   double useless_ratio = 3.0;
@@ -224,6 +230,7 @@ class ControlCycle {
   long alternative_restarts_ = 0;
   long alternative_late_ = 0;
   long alternative_waits_ = 0;
+  int alternative_lower_count_ = 0;  // compared cycles in a row with the second plan lower by the margin
   VecX alternative_x0_ = VecX::Zero();    // the job's copies of the predicted state
   std::vector<VecY> alternative_preview_;  // and of the reference (the caller's may change meanwhile)
   double last_preparation_s_ = 0.0;

@@ -155,6 +155,8 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("alternative_plan.parallel", c.alternative.parallel, e.alternative.parallel, &d);
   Compare("alternative_plan.margin", c.alternative.margin, e.alternative.margin, &d);
   Compare("alternative_plan.check_interval", c.alternative.check_interval, e.alternative.check_interval, &d);
+  Compare("alternative_plan.confirmations", c.alternative.confirmations, e.alternative.confirmations, &d);
+  Compare("alternative_plan.immediate_margin", c.alternative.immediate_margin, e.alternative.immediate_margin, &d);
   Compare("alternative_plan.distinct_wrist", c.alternative.distinct_wrist, e.alternative.distinct_wrist, &d);
   Compare("alternative_plan.useless_ratio", c.alternative.useless_ratio, e.alternative.useless_ratio, &d);
   Compare("alternative_plan.wait_for_distinct_mirror", c.alternative.wait_for_distinct_mirror,

@@ -33,6 +33,13 @@ constexpr double kLimitTolerance = 1e-9;  // the plant's largest excursion beyon
 constexpr double kObjectiveTolerance = 1e-12;  // relative, of two sums of the same terms
 // A preparation budget no preparation of these tests comes near: the parallel second plan is never late.
 constexpr double kNeverLateBudget = 10.0;  // [s]
+// A lead of the second plan (relative) that some exchanges on the wrist cue of StepOnAWristCue reach
+// and others do not (the two plans there stay within about 1 % of each other).
+constexpr double kImmediateLead = 0.003;
+// Two plans' tracking error against one plan's: on the worse way at least this ratio, on the same way
+// at most the other.
+constexpr double kWorseWayRatio = 1.05;
+constexpr double kSameWayRatio = 1.01;
 
 // A plan of the plain model: seeded random inputs at 20 % of u_max from x_neut, simulated stage by stage.
 void RandomPlan(const CmsParameters& p, unsigned seed, std::vector<VecX>* x, std::vector<VecU>* u) {
@@ -134,7 +141,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   ConfigFile config = ConfigFile::Parse(
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
       "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
-      "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n",
+      "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n"
+      "alternative_plan.confirmations = 4\nalternative_plan.immediate_margin = 0.3\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
@@ -142,6 +150,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_TRUE(o.alternative.parallel);
   EXPECT_DOUBLE_EQ(o.alternative.margin, 0.05);
   EXPECT_EQ(o.alternative.check_interval, 10);
+  EXPECT_EQ(o.alternative.confirmations, 4);
+  EXPECT_DOUBLE_EQ(o.alternative.immediate_margin, 0.3);
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
   EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
   EXPECT_FALSE(o.alternative.wait_for_distinct_mirror);  // its default is 1
@@ -151,7 +161,9 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.parallel = 0.5",
                                 "alternative_plan.wait_for_distinct_mirror = -1",
                                 "alternative_plan.margin = 1",
-                                "alternative_plan.check_interval = 0", "alternative_plan.distinct_wrist = 0",
+                                "alternative_plan.check_interval = 0", "alternative_plan.confirmations = 0",
+                                "alternative_plan.confirmations = 1.5", "alternative_plan.immediate_margin = 1",
+                                "alternative_plan.distinct_wrist = 0",
                                 "alternative_plan.useless_ratio = 1", "alternative_plan.levenberg_marquardt = -1"}) {
     ControlCycleOptions other;
     ConfigFile c = ConfigFile::Parse(bad + "\n", "test");
@@ -406,6 +418,49 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
             two_run.numeric_attributes.at("alternative_mean_qp_iterations"));
 }
 
+// The study's lateral doublet of 4 m/s^2, 1 s, AM on the vibrating plant, on --preset=two_plans's
+// grid: a few cycles after its first start on the mirror way the second plan's objective dips 2-6 %
+// below the plan's for nine cycles, then settles above it. Exchanged at the first of them (one
+// confirmation, the default), two plans turn the wrist the worse way and track about 11 % worse than
+// one plan on the same grid (the plant's IMU aligned by its delays, as cms_gap_study measures; docs/gap.md,
+// "The exchange's confirmations"); with ten confirmations they keep the plan's way, and their motion is
+// one plan's.
+TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
+  CmsParameters p = DefaultParameters();
+  p.coarse_stages = 60;
+  p.horizon = 156;
+  Recording reference;
+  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
+    if (entry.file_name == "f_y_doublet_A4_D1.h5") reference = MakeSyntheticSignal(entry.options);
+  }
+  ASSERT_GT(reference.size(), 0) << "no f_y_doublet_A4_D1 in the battery";
+  const auto felt = [&](bool two_plans, int confirmations, ClosedLoopSummary* summary) {
+    ClosedLoopOptions options;
+    options.model = ControllerModel::kAm;
+    options.plant.kind = PlantKind::kVibration;
+    options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
+    options.cycle.alternative.enabled = two_plans;
+    options.cycle.alternative.confirmations = confirmations;
+    const Trajectory run = RunClosedLoop(p, reference, options, summary);
+    const PlantSimulator plant(p, options.plant, p.x_neutral());
+    return MeanOutputCost(p, ImuAlignedWithReference(run, plant.delay_samples()), OutputSource::kMeasured);
+  };
+  constexpr int confirmations = 10;
+  ClosedLoopSummary one_summary, first_summary, confirmed_summary;
+  const double one = felt(false, confirmations, &one_summary);
+  const double first = felt(true, 1, &first_summary);
+  const double confirmed = felt(true, confirmations, &confirmed_summary);
+  std::printf("tracking error: one plan %.5g, two plans exchanged at the first lower cycle %.5g, after %d %.5g\n",
+              one, first, confirmations, confirmed);
+  EXPECT_GT(first, kWorseWayRatio * one);
+  EXPECT_LT(confirmed, kSameWayRatio * one);
+  for (const ClosedLoopSummary* s : {&one_summary, &first_summary, &confirmed_summary}) {
+    EXPECT_LE(s->max_limit_violation, kLimitTolerance);
+    EXPECT_EQ(s->rti.fallbacks, 0);
+    EXPECT_EQ(s->final_state, SupervisorState::kCueing);
+  }
+}
+
 // Two plans in parallel whose second plan is slowed to `slow_second` [s] per preparation against a
 // preparation budget of `budget`, `cycles` cycles of a yaw and lateral cue with a pause of `pause` [s]
 // after each (0: back to back); the commands, the longest preparation and the cycle's counts.
@@ -491,5 +546,81 @@ TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay
   for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
 }
 
+// An exchange on a small lead waits for `confirmations` compared cycles in a row in which the second
+// plan's objective of eq. (11) is lower than the plan's by the margin, counted afresh after every start
+// on the mirror way, and comes at the last of them; a lead of `immediate_margin` is taken at once. The
+// objectives are recomputed here after each preparation, with the same function and data as the
+// cycle's comparison (one thread: no deadline).
+TEST(TwoPlans, AnExchangeOnASmallLeadWaitsForTheConfirmationsInARow) {
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;
+  struct Counts {
+    long swaps = 0, immediate = 0, confirmed = 0, longest_lower_kept = 0;
+  };
+  const auto run = [&](int confirmations, double immediate_margin) {
+    ControlCycleOptions options;
+    options.alternative.enabled = true;
+    options.alternative.parallel = false;
+    options.alternative.wait_for_distinct_mirror = false;  // compared in every cycle
+    options.alternative.margin = 0.0;
+    options.alternative.immediate_margin = immediate_margin;
+    options.alternative.check_interval = 7;
+    options.alternative.confirmations = confirmations;
+    ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+    PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+    std::vector<VecY> preview(p.horizon + 1);
+    VecY rest;
+    rest << p.rest_specific_force(), Vec3::Zero();
+    Counts c;
+    long lower_in_a_row = 0;
+    for (int i = 0; i < 400; ++i) {
+      for (int k = 0; k <= p.horizon; ++k) {
+        preview[k] = rest;
+        preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
+        preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
+      }
+      const long swaps = cycle.alternative_swaps(), restarts = cycle.alternative_restarts();
+      cycle.Prepare(&preview);
+      const bool swapped = cycle.alternative_swaps() > swaps;
+      if (cycle.alternative_restarts() > restarts) lower_in_a_row = 0;
+      // After an exchange the plan is the former second plan.
+      const double j_plan = cycle.controller().PlanObjective(preview);
+      const double j_second = cycle.alternative().PlanObjective(preview);
+      const double lead = swapped ? 1.0 - j_plan / j_second : 1.0 - j_second / j_plan;
+      lower_in_a_row = lead > 0.0 ? lower_in_a_row + 1 : 0;
+      const bool far = lead > immediate_margin;
+      EXPECT_EQ(swapped, far || lower_in_a_row >= confirmations)
+          << "sample " << i << ": lead " << lead << ", " << lower_in_a_row << " lower in a row";
+      if (swapped) {
+        ++(far ? c.immediate : c.confirmed);
+        lower_in_a_row = 0;
+      }
+      c.longest_lower_kept = std::max(c.longest_lower_kept, lower_in_a_row);
+      const PlantMeasurement m = plant.Measure();
+      CycleInput in;
+      in.preview = &preview;
+      in.time = i * p.sample_time;
+      in.q_measured = m.q;
+      in.v_measured_axes_0_7 = m.v_axes_0_7;
+      const CycleOutput out = cycle.Step(in);
+      EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
+      plant.Step(out.command.increment);
+    }
+    c.swaps = cycle.alternative_swaps();
+    return c;
+  };
+  const Counts one = run(1, 0.5);
+  const Counts three = run(3, kImmediateLead);
+  std::printf("exchanges: %ld at the first lower cycle; with three confirmations %ld (%ld at once, %ld confirmed, "
+              "longest lower run kept %ld)\n", one.swaps, three.swaps, three.immediate, three.confirmed,
+              three.longest_lower_kept);
+  // Every path ran: exchanges at once, confirmed ones, and lower cycles that did not exchange.
+  EXPECT_GT(one.swaps, 0);
+  EXPECT_EQ(one.longest_lower_kept, 0);
+  EXPECT_GT(three.immediate, 0);
+  EXPECT_GT(three.confirmed, 0);
+  EXPECT_GE(three.longest_lower_kept, 1);
+}
 }  // namespace
 }  // namespace cms
