@@ -59,8 +59,9 @@ struct AlternativePlanOptions {
   double margin = 0.02;
   // An exchange on a small lead waits until the second plan has been lower by `margin` in this many
   // compared cycles in a row (1: at the first); one lower by `immediate_margin` (a fraction) or more,
-  // and by `margin`, is taken at once. Right after a start on the mirror way the second plan's objective falls
-  // fast and can dip a few per cent below the plan's for some cycles before it settles above it.
+  // and by `margin`, is taken at once. Right after a start on the mirror way the second plan's
+  // objective falls fast and can dip a few per cent below the plan's for some cycles before it settles
+  // above it (docs/gap.md, "The exchange's confirmations").
   int confirmations = 1;
   double immediate_margin = 0.2;
   int check_interval = 21;

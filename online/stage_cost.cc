@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/axis_dynamics.h"
 #include "core/kinematics.h"
@@ -77,9 +78,22 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& t, OutputSo
 
 Trajectory ImuAlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay) {
   int max_delay = 0;
-  for (const int d : delay) max_delay = std::max(max_delay, d);
+  for (const int d : delay) {
+    if (d < 0) {
+      throw InputError("ImuAlignedWithReference: a delay is negative (" + std::to_string(d) + " samples)");
+    }
+    max_delay = std::max(max_delay, d);
+  }
+  if (run.y_measured.rows() != run.time.size() || run.y_reference.rows() != run.time.size()) {
+    throw InputError(
+        "ImuAlignedWithReference: the run needs /y_measured and /y_reference, one row per /time");
+  }
   const Eigen::Index n = run.time.size() - max_delay;
-  if (n < 1) throw InputError("the run is shorter than the plant's delay");
+  if (n < 1) {
+    throw InputError("ImuAlignedWithReference: the run (" + std::to_string(run.time.size()) +
+                     " rows) is not longer than the plant's largest delay (" + std::to_string(max_delay) +
+                     " samples)");
+  }
   Trajectory out;
   out.time = run.time.head(n);
   out.y_reference = run.y_reference.topRows(n);

@@ -54,8 +54,9 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& trajectory,
 // response from command to measurement; no controller here models it, and an offline optimum (a
 // model's output) has none, so the unaligned IMU would count 72-96 ms of lag as tracking error. The
 // result has /time, /y_reference and /y_measured of the first n - max d_c rows (the last have no
-// aligned IMU), for MeanOutputCost(..., OutputSource::kMeasured). Throws InputError if the run is not
-// longer than the largest delay.
+// aligned IMU), for MeanOutputCost(..., OutputSource::kMeasured). Throws InputError if a delay is
+// negative, the run has no /y_measured or /y_reference row per /time, or it is not longer than the
+// largest delay.
 Trajectory ImuAlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay);
 
 // The command's chatter: the largest over the axes of the RMS of (u_{i+1} - 2 u_i + u_{i-1}) / 4 over the

@@ -133,8 +133,14 @@ TEST(ImuAlignedWithReference, ShiftsEachChannelByItsDelay) {
   // No delay: the run's own rows.
   const Trajectory same = ImuAlignedWithReference(run, {});
   EXPECT_EQ(same.y_measured, run.y_measured);
-  // A run no longer than the delay has no aligned row.
-  EXPECT_THROW(ImuAlignedWithReference(MakeTrajectory(8, 0.012, VecY::Zero()), delay), InputError);
+  // A run no longer than the delay has no aligned row; a run without an IMU and a negative delay are refused.
+  Trajectory short_run = MakeTrajectory(8, 0.012, VecY::Zero());
+  short_run.y_measured = short_run.y_reference;
+  EXPECT_THROW(ImuAlignedWithReference(short_run, delay), InputError);
+  EXPECT_THROW(ImuAlignedWithReference(MakeTrajectory(kRows, 0.012, VecY::Zero()), delay), InputError);
+  std::array<int, kNy> negative = delay;
+  negative[2] = -1;
+  EXPECT_THROW(ImuAlignedWithReference(run, negative), InputError);
 }
 
 TEST(CommandChatter, IsTheAmplitudeOfAnAlternatingAcceleration) {
