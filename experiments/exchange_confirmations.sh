@@ -32,16 +32,21 @@ run() {  # NAME PAIR REFERENCES [flags]
     --out="$out/${name}_${pair%%:*}.csv" --progress=false "$@" > "$out/${name}_${pair%%:*}.log"
 }
 # The pairs in parallel: they write different optima (the model is in the file name).
+pids=()
 for pair in sm:ideal am:vibration; do
   (
+    set -e
     run study "$pair" "$study" --variants=two_plans --yardstick_dir="$out/yardsticks/single"
     run fresh "$pair" "$fresh12" --variants=one_plan,two_plans --yardstick_restart --restart_variant=one_plan \
       --yardstick_dir="$out/yardsticks"
     run b55 "$pair" "$battery55" --variants=one_plan,two_plans --yardstick_restart --restart_variant=one_plan \
       --yardstick_dir="$out/yardsticks"
   ) &
+  pids+=($!)
 done
-wait
+for pid in "${pids[@]}"; do
+  wait "$pid" || { echo "exchange_confirmations.sh: a cms_gap_study run failed (its log in $out)" >&2; exit 1; }
+done
 for name in study fresh b55; do
   for model in sm am; do
     /usr/bin/python3 scripts/gap_table.py "$out/${name}_$model.csv" > "$out/${name}_$model.md"
