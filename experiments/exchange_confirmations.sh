@@ -16,7 +16,7 @@ cd "$(dirname "$0")/.."
 out=${1:-out/exchange_confirmations}
 keys=${2:-"alternative_plan.confirmations = 10;alternative_plan.immediate_margin = 0.2"}
 bin=build/bin
-mkdir -p "$out/refs"
+mkdir -p "$out/refs" "$out/yardsticks/single"
 source experiments/maneuvers.sh
 [ -f "$out/refs/city60.h5" ] || "$bin/cms_signal" --bundled --out="$out/refs/city60.h5" > /dev/null
 [ -f "$out/refs/city332.h5" ] || "$bin/make_long_reference" --duration=332 --out="$out/refs/city332.h5" > /dev/null
