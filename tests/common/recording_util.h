@@ -1,10 +1,14 @@
 // Small helpers on Recordings shared by the tests.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "io/recording.h"
+#include "io/synthetic.h"
 
 namespace cms::testing {
 
@@ -16,6 +20,16 @@ inline Recording FirstSeconds(const Recording& r, double seconds) {
   out.specific_force = r.specific_force.topRows(n);
   out.angular_velocity = r.angular_velocity.topRows(n);
   return out;
+}
+
+// The paper battery's signal `file_name` (cms_signal --battery), at `sample_time`; a test failure and an
+// empty Recording if the battery has no such signal.
+inline Recording BatterySignal(const std::string& file_name, double sample_time) {
+  for (const BatteryEntry& entry : PaperBattery(sample_time)) {
+    if (entry.file_name == file_name) return MakeSyntheticSignal(entry.options);
+  }
+  ADD_FAILURE() << "no " << file_name << " in the battery";
+  return Recording();
 }
 
 }  // namespace cms::testing

@@ -25,6 +25,7 @@
 namespace cms {
 namespace {
 
+using cms::testing::BatterySignal;
 using cms::testing::FirstSeconds;
 
 // The plant follows the commands exactly; the limits hold to rounding.
@@ -68,15 +69,6 @@ TEST(ClosedLoop, PaperSetupOnTheIdealPlantIsWithinTwentyPercentOfTheOfflineOptim
   EXPECT_LE(online_cost, 1.2 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
   // The optimum is a lower bound, up to its terminal cost and the 1/K weighting of its stages.
   EXPECT_GE(online_cost, 0.95 * offline_cost) << "online " << online_cost << " offline " << offline_cost;
-}
-
-// The battery's signal `file_name` (cms_signal --battery).
-Recording BatterySignal(const std::string& file_name, double sample_time) {
-  for (const BatteryEntry& entry : PaperBattery(sample_time)) {
-    if (entry.file_name == file_name) return MakeSyntheticSignal(entry.options);
-  }
-  ADD_FAILURE() << "no " << file_name << " in the battery";
-  return Recording();
 }
 
 // The gap to the best achievable motion (docs/gap.md) as cms_gap_study measures it: the tracking part of
@@ -174,11 +166,8 @@ TEST(ClosedLoop, LongHorizonBrakesTheWristOntoItsLimitWithoutAFallback) {
   p.horizon = 132;  // 16 x 12 ms, 56 x 48 ms, 60 x 96 ms
   p.coarse_stages = 60;
   options.plant.kind = PlantKind::kIdeal;
-  Recording reference;
-  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
-    if (entry.file_name == "omega_z_triangle_A1_D1.h5") reference = MakeSyntheticSignal(entry.options);
-  }
-  ASSERT_GT(reference.size(), 0) << "no omega_z_triangle_A1_D1 in the battery";
+  const Recording reference = BatterySignal("omega_z_triangle_A1_D1.h5", p.sample_time);
+  ASSERT_GT(reference.size(), 0);
   ClosedLoopSummary summary;
   const Trajectory run = RunClosedLoop(p, reference, options, &summary);
   EXPECT_EQ(summary.rti.fallbacks, 0);
@@ -195,11 +184,8 @@ TEST(ClosedLoop, LongHorizonBrakesTheWristOntoItsLimitWithoutAFallback) {
 TEST(ClosedLoop, EncoderNoiseIsNotFeltOnAWeakSignal) {
   constexpr double kFeltNoiseBound = 3e-5;  // weighted output error the encoder noise may add
   const CmsParameters p = DefaultParameters();
-  Recording reference;
-  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
-    if (entry.file_name == "f_z_doublet_A1_D1.h5") reference = MakeSyntheticSignal(entry.options);
-  }
-  ASSERT_GT(reference.size(), 0) << "no f_z_doublet_A1_D1 in the battery";
+  const Recording reference = BatterySignal("f_z_doublet_A1_D1.h5", p.sample_time);
+  ASSERT_GT(reference.size(), 0);
   const auto felt_error = [&](double position_noise, double filter_position_noise) {
     ClosedLoopOptions options;
     options.cycle.alternative.parallel = false;  // differences of 1e-5: independent of the machine's load

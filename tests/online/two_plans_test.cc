@@ -25,9 +25,12 @@
 #include "online/rti_controller.h"
 #include "online/stage_cost.h"
 #include "tests/common/allocation_counter.h"
+#include "tests/common/recording_util.h"
 
 namespace cms {
 namespace {
+
+using cms::testing::BatterySignal;
 
 constexpr double kLimitTolerance = 1e-9;  // the plant's largest excursion beyond Table II
 constexpr double kObjectiveTolerance = 1e-12;  // relative, of two sums of the same terms
@@ -373,11 +376,8 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
   CmsParameters p = DefaultParameters();
   p.coarse_stages = 60;
   p.horizon = 156;
-  Recording reference;
-  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
-    if (entry.file_name == "f_y_doublet_A2_D3.h5") reference = MakeSyntheticSignal(entry.options);
-  }
-  ASSERT_GT(reference.size(), 0) << "no f_y_doublet_A2_D3 in the battery";
+  const Recording reference = BatterySignal("f_y_doublet_A2_D3.h5", p.sample_time);
+  ASSERT_GT(reference.size(), 0);
   const auto felt = [&](bool two_plans, ClosedLoopSummary* summary, Trajectory* run, bool parallel = false) {
     ClosedLoopOptions options;
     options.cycle.alternative.enabled = two_plans;
@@ -420,7 +420,7 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
 
 // The study's lateral doublet of 4 m/s^2, 1 s, AM on the vibrating plant, on --preset=two_plans's
 // grid: a few cycles after its first start on the mirror way the second plan's objective dips 2-6 %
-// below the plan's for nine cycles, then settles above it. Exchanged at the first of them (one
+// below the plan's for nine cycles, and never again by the margin. Exchanged at the first of them (one
 // confirmation, the default), two plans turn the wrist the worse way and track about 11 % worse than
 // one plan on the same grid (the plant's IMU aligned by its delays, as cms_gap_study measures; docs/gap.md,
 // "The exchange's confirmations"); with ten confirmations they keep the plan's way, and their motion is
@@ -429,11 +429,8 @@ TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
   CmsParameters p = DefaultParameters();
   p.coarse_stages = 60;
   p.horizon = 156;
-  Recording reference;
-  for (const BatteryEntry& entry : PaperBattery(p.sample_time)) {
-    if (entry.file_name == "f_y_doublet_A4_D1.h5") reference = MakeSyntheticSignal(entry.options);
-  }
-  ASSERT_GT(reference.size(), 0) << "no f_y_doublet_A4_D1 in the battery";
+  const Recording reference = BatterySignal("f_y_doublet_A4_D1.h5", p.sample_time);
+  ASSERT_GT(reference.size(), 0);
   const auto felt = [&](bool two_plans, int confirmations, ClosedLoopSummary* summary) {
     ClosedLoopOptions options;
     options.model = ControllerModel::kAm;
