@@ -96,27 +96,31 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   long replaced = 0, qp_failures = 0;
   int last_fresh = 0;  // the last sample whose reference reached the controller
   std::vector<std::string> dumps;
-  const auto loop_start = std::chrono::steady_clock::now();
-  for (int i = 0; i < n; ++i) {
-    if (options.cycle_period_s > 0.0) {
-      std::this_thread::sleep_until(loop_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                     std::chrono::duration<double>(i * options.cycle_period_s)));
-    }
-    // Faults active at this sample.
+  // The faults active at sample i: on its measurement and reference, and those injected into the QP
+  // of the preparation before its step.
+  struct ActiveFaults {
     bool nan_measurement = false, jump = false, stale = false;
     int injected = 0;
+  };
+  const auto active_at = [&](int i) {
+    ActiveFaults a;
     for (const FaultInjection& f : options.faults) {
       if (i < f.step || i >= f.step + f.count) continue;
-      injected = std::max(injected, static_cast<int>(f.kind));
-      switch (f.kind) {
-        case FaultKind::kNanMeasurement: nan_measurement = true; break;
-        case FaultKind::kMeasurementJump: jump = true; break;
-        case FaultKind::kStaleReference: stale = true; break;
-        case FaultKind::kQpFailure: controller.InjectFault(InjectedFault::kQpFailure); break;
-        case FaultKind::kNonFiniteSolution: controller.InjectFault(InjectedFault::kNonFiniteSolution); break;
-      }
+      a.injected = std::max(a.injected, static_cast<int>(f.kind));
+      a.nan_measurement |= f.kind == FaultKind::kNanMeasurement;
+      a.jump |= f.kind == FaultKind::kMeasurementJump;
+      a.stale |= f.kind == FaultKind::kStaleReference;
     }
-    if (!stale) {
+    return a;
+  };
+  // The preparation for sample i, with the reference (its preview) that sample's step uses.
+  const auto prepare = [&](int i) {
+    for (const FaultInjection& f : options.faults) {
+      if (i < f.step || i >= f.step + f.count) continue;
+      if (f.kind == FaultKind::kQpFailure) controller.InjectFault(InjectedFault::kQpFailure);
+      if (f.kind == FaultKind::kNonFiniteSolution) controller.InjectFault(InjectedFault::kNonFiniteSolution);
+    }
+    if (!active_at(i).stale) {
       last_fresh = i;
       for (int k = 0; k <= N; ++k) preview[k] = ReferenceAt(reference, i + params.stage_offset(k));
     }
@@ -127,6 +131,23 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
       }
     }
     cycle.Prepare(&preview);
+  };
+  // As the live runtime: each step when its sample is due (with a cycle period), the preparation for
+  // the next one right after it, so that a second plan on the worker has the rest of the cycle. The
+  // first preparation is the previous cycle's: the first step is due when it is done.
+  prepare(0);
+  const auto loop_start = std::chrono::steady_clock::now();
+  for (int i = 0; i < n; ++i) {
+    if (options.cycle_period_s > 0.0) {
+      std::this_thread::sleep_until(loop_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                     std::chrono::duration<double>(i * options.cycle_period_s)));
+    }
+    // Without a cycle period a cycle lasts as long as its work: a second plan on the worker is waited
+    // for here (its comparison is then the one-thread run's); with one, the step does not wait (live).
+    if (options.cycle_period_s <= 0.0 && cycle.plan_worker() != nullptr) cycle.plan_worker()->Wait();
+    const ActiveFaults faults = active_at(i);
+    const bool nan_measurement = faults.nan_measurement, jump = faults.jump;
+    const int injected = faults.injected;
     PlantMeasurement meas = plant.Measure();
     if (nan_measurement) {
       meas.q.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -156,7 +177,7 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     out.y_model.row(i) = controller.model().Output(x_model, u_applied).transpose();
     out.y_measured.row(i) = plant.imu().transpose();
     out.timing_preparation[i] = step.qp_ran ? cycle.last_preparation_time_s() : 0.0;  // both plans with two
-    out.timing_feedback[i] = controller.last_step().feedback_time_s;
+    out.timing_feedback[i] = controller.last_step().feedback_time_s + cycle.last_exchange_time_s();
     if (trace != nullptr) {
       trace->state[i] = static_cast<double>(step.state);
       trace->measurement_replaced[i] = step.verdict != MeasurementVerdict::kAccepted ? 1.0 : 0.0;
@@ -166,6 +187,7 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     }
     max_violation = std::max(max_violation, LimitViolation(params.limits, x_plant, u_applied));
     if (options.progress) options.progress(i + 1, n);
+    if (i + 1 < n) prepare(i + 1);
   }
   max_violation = std::max(max_violation, LimitViolation(params.limits, plant.state(), VecU::Zero()));
 

@@ -73,11 +73,12 @@ struct ClosedLoopOptions {
   bool track_warm_start_states = false;
   // Faults to inject.
   std::vector<FaultInjection> faults;
-  // > 0: each cycle starts this long [s] after the previous one's start (on the steady clock, as the
-  // live runtime's cycles follow the robot's datagrams), so that a second plan prepared on the worker
-  // thread has the rest of the cycle to finish, as it has live (docs/online.md, "Two plans"). 0: the
-  // cycles run back to back, and a job still running at the next preparation starts again on the
-  // mirror way. The arithmetic is the same either way when no second plan is late.
+  // > 0: each step starts this long [s] after the previous one's start (on the steady clock, as the
+  // live runtime's cycles follow the robot's datagrams), the next preparation right after it, so that
+  // a second plan prepared on the worker thread has the rest of the cycle to finish, as it has live
+  // (docs/online.md, "Two plans"); one not ready by the next step is late. 0: the cycles run back to
+  // back, each step once the second plan is done: the one-thread arithmetic, never late. The
+  // arithmetic is the same either way when no second plan is late.
   double cycle_period_s = 0.0;
   // Called after every step with (step, total); the callee decides how often to print.
   std::function<void(int, int)> progress;

@@ -28,10 +28,12 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
   const AlternativePlanOptions& a = alternative;
   if (!(a.margin >= 0.0 && a.margin < 1.0) || a.check_interval < 1 || a.confirmations < 1 ||
       !(a.immediate_margin >= 0.0 && a.immediate_margin < 1.0) || !(a.distinct_wrist > 0.0) ||
+      !(a.preparation_wait >= 0.0) || !std::isfinite(a.preparation_wait) ||
       !std::isfinite(a.distinct_wrist) || !(a.useless_ratio > 1.0) || !std::isfinite(a.levenberg_marquardt)) {
     if (why) {
       *why = "alternative plan: margin must be in [0, 1), check_interval >= 1, confirmations >= 1, "
              "immediate_margin in [0, 1), distinct_wrist finite and > 0, useless_ratio > 1, "
+             "preparation_wait finite and >= 0, "
              "levenberg_marquardt finite";
     }
     return false;
@@ -157,6 +159,12 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     }
     a.levenberg_marquardt = v;
   }
+  const std::string wait = "alternative_plan.preparation_wait";
+  if (config.Has(wait)) {
+    const double v = config.TakeScalar(wait);
+    if (!(v >= 0.0 && v <= 1.0)) throw ConfigError(config.Where(wait) + ": key '" + wait + "' must be in [0, 1] s");
+    a.preparation_wait = v;
+  }
   positive("alternative_plan.distinct_wrist", &a.distinct_wrist);
   const std::string useless = "alternative_plan.useless_ratio";
   if (config.Has(useless)) {
@@ -214,7 +222,7 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
   WaitForWorker();
   alternative_.Reset(x0);
   alternative_prepared_ = false;
-  alternative_late_in_flight_ = alternative_step_deferred_ = false;
+  alternative_late_in_flight_ = alternative_step_deferred_ = alternative_compare_pending_ = false;
   alternative_restart_pending_ = true;
   samples_since_check_ = 0;
   alternative_lower_count_ = 0;
@@ -232,6 +240,13 @@ void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
   if (controller_.tracking_mode() != mode) controller_.SetTrackingMode(mode);
   alternative_prepared_ = false;
   alternative_late_in_flight_ = false;
+  if (alternative_compare_pending_) {
+    // Prepared again without a Step() in between: that preparation of the second plan is not compared,
+    // and it starts again on the mirror way.
+    alternative_compare_pending_ = false;
+    alternative_restart_pending_ = true;
+    alternative_step_deferred_ = false;
+  }
   if (!cueing) {
     alternative_restart_pending_ = true;  // cueing starts again from one plan
     alternative_step_deferred_ = false;
@@ -347,24 +362,30 @@ void ControlCycle<Model>::RunAlternativeJob() {
 template <typename Model>
 void ControlCycle<Model>::FinishAlternative(const std::vector<VecY>& preview,
                                             std::chrono::steady_clock::time_point start) {
-  const AlternativePlanOptions& a = options_.alternative;
-  if (worker_) {
-    const auto budget = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(options_.rti.preparation_budget_s));
-    if (!worker_->WaitUntil(start + budget)) {
-      ++alternative_late_;
-      alternative_late_in_flight_ = true;  // not compared; Step() keeps what its step needs
-      return;
-    }
-  } else {
+  const double j_plan = controller_.PlanObjective(preview);
+  if (!worker_) {
     RunAlternativeJob();
+    CompareAlternative(j_plan);
+    return;
   }
+  const auto wait = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(options_.alternative.preparation_wait));
+  if (worker_->WaitUntil(start + wait)) {
+    CompareAlternative(j_plan);
+  } else {
+    alternative_compare_pending_ = true;  // the next Step() compares it, if it is ready by then
+    pending_j_plan_ = j_plan;
+  }
+}
+
+template <typename Model>
+void ControlCycle<Model>::CompareAlternative(double j_plan) {
+  const AlternativePlanOptions& a = options_.alternative;
   if (job_broken_) {  // its step had inputs that are not finite
     alternative_restart_pending_ = true;
     return;
   }
   alternative_prepared_ = true;
-  const double j_plan = controller_.PlanObjective(preview);
   const double j_alternative = job_objective_;
   // Only a plan whose prepared QP was accepted is taken (the feedback would otherwise fall back); it
   // stands in for a plan whose QP was refused, whatever the objectives, so that one plan's failed QP
@@ -405,6 +426,20 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
   const auto note = [&out](TransitionReason r) {
     if (r != TransitionReason::kNone) out.transition = r;
   };
+  // 0. Two plans in parallel: the comparison the preparation left, if the second plan is ready now (no
+  //    wait; the deadline has passed), before anything uses the plan (x0's vibration state below).
+  last_exchange_s_ = 0.0;
+  if (alternative_compare_pending_) {
+    const auto now = std::chrono::steady_clock::now();
+    alternative_compare_pending_ = false;
+    if (worker_->WaitUntil(now)) {
+      CompareAlternative(pending_j_plan_);
+    } else {
+      ++alternative_late_;
+      alternative_late_in_flight_ = true;  // not compared; its step is kept below
+    }
+    last_exchange_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - now).count();
+  }
   // 1-2. Measurement guard, then what the supervisor makes of it and of the reference's age.
   out.verdict = guard_.Apply(in.q_measured, in.v_measured_axes_0_7, &kalman_);
   note(supervisor_.OnMeasurement(out.verdict == MeasurementVerdict::kAccepted, in.time));
@@ -490,7 +525,7 @@ bool ControlCycle<Model>::Reset(double time) {
   WaitForWorker();
   alternative_.Reset(x0);
   alternative_prepared_ = false;
-  alternative_late_in_flight_ = alternative_step_deferred_ = false;
+  alternative_late_in_flight_ = alternative_step_deferred_ = alternative_compare_pending_ = false;
   alternative_restart_pending_ = true;
   return true;
 }

@@ -47,15 +47,19 @@ namespace cms {
 // `wait_for_distinct_mirror`, only once the mirror is another way itself). Cueing only,
 // with the advanced step (rti.advanced_step = 1); it doubles the preparation's work.
 // With `parallel` the second plan is prepared on a worker thread (online/plan_worker.h) while the cycle's
-// thread prepares the plan, and it is compared only if it is ready within rti.preparation_budget_s of
-// the preparation's start. A late one is not used in that cycle (counted in
-// ControlCycle::alternative_late()); it takes the step it missed at the next preparation, and if it is
-// still not done then it is started again on the mirror way. Without `parallel` it is prepared after the plan on the cycle's
-// thread, without a deadline: the same arithmetic (the commands are the same when none is late), and
-// independent of the machine's load, which simulations want.
+// thread prepares the plan. The preparation waits for it up to `preparation_wait` [s] from its start and
+// compares it there if it is ready; otherwise the comparison is left to the start of the next Step(),
+// before its feedback, where it is made if the second plan is ready by then (without waiting: the
+// worker has the whole cycle, the cycle's thread none of its time). One not ready then is late: not
+// used in that cycle (counted in ControlCycle::alternative_late()); it takes the step it missed at the
+// next preparation, and if it is still not done then it is started again on the mirror way. Without
+// `parallel` it is prepared after the plan on the cycle's thread, without a deadline: the same
+// arithmetic (the commands are the same when none is late), and independent of the machine's load,
+// which simulations want.
 struct AlternativePlanOptions {
   bool enabled = false;
   bool parallel = false;
+  double preparation_wait = 0.0;  // [s], with `parallel`
   double margin = 0.02;
   // An exchange on a small lead waits until the second plan has been lower by `margin` in this many
   // compared cycles in a row (1: at the first); one lower by `immediate_margin` (a fraction) or more,
@@ -110,7 +114,9 @@ struct ControlCycleOptions {
 // qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.parallel
 // (0 or 1), alternative_plan.wait_for_distinct_mirror (0 or 1), alternative_plan.margin
 // ([0, 1)), alternative_plan.check_interval (samples), alternative_plan.distinct_wrist (rad),
-// alternative_plan.useless_ratio (> 1), alternative_plan.levenberg_marquardt (>= 0). Throws ConfigError
+// alternative_plan.useless_ratio (> 1), alternative_plan.levenberg_marquardt (>= 0),
+// alternative_plan.confirmations (>= 1), alternative_plan.immediate_margin ([0, 1)),
+// alternative_plan.preparation_wait (s, >= 0). Throws ConfigError
 // naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
 
@@ -180,12 +186,16 @@ class ControlCycle {
   Controller& mutable_alternative() { return alternative_; }
   long alternative_swaps() const { return alternative_swaps_; }      // plans exchanged
   long alternative_restarts() const { return alternative_restarts_; }  // second plan started on the mirror way
-  long alternative_late() const { return alternative_late_; }  // parallel: not ready within the budget
+  long alternative_late() const { return alternative_late_; }  // parallel: not ready by the next Step()
   long alternative_waits() const { return alternative_waits_; }  // cycles waiting for a distinct mirror
   // The worker thread that prepares the second plan (two plans, parallel), or nullptr.
   PlanWorker* plan_worker() { return worker_.get(); }
-  // The wall time of the last Prepare() (both plans with two plans) [s].
+  // The wall time of the last Prepare() (both plans with two plans; in parallel, the second plan's
+  // only as far as the preparation waited for it) [s].
   double last_preparation_time_s() const { return last_preparation_s_; }
+  // The wall time the last Step() took before its feedback to compare the plans and exchange them, a
+  // comparison the preparation left to it (parallel two plans), else 0 [s]: part of the answer's time.
+  double last_exchange_time_s() const { return last_exchange_s_; }
   const Supervisor& supervisor() const { return supervisor_; }
   Supervisor& mutable_supervisor() { return supervisor_; }
   const MeasurementGuard& guard() const { return guard_; }
@@ -202,6 +212,7 @@ class ControlCycle {
   bool BeginAlternative(const std::vector<VecY>& preview);
   void RunAlternativeJob();  // everything done to the second plan in a cycle (on the worker with `parallel`)
   void FinishAlternative(const std::vector<VecY>& preview, std::chrono::steady_clock::time_point start);
+  void CompareAlternative(double j_plan);  // the second plan prepared: exchange, or check it is useful
   void WaitForWorker();
 
   CmsParameters params_;
@@ -213,6 +224,8 @@ class ControlCycle {
   bool alternative_prepared_ = false;       // prepared in this cycle's Prepare(): Step() steps it
   bool alternative_restart_pending_ = true;  // start it on the mirror way at the next Prepare()
   bool alternative_late_in_flight_ = false;  // parallel: this cycle's preparation of it was late
+  bool alternative_compare_pending_ = false;  // parallel: not ready within the wait, Step() compares
+  double pending_j_plan_ = 0.0;               // the plan's objective for that comparison
   bool alternative_step_deferred_ = false;   // Step() kept its step for the next preparation:
   VecX deferred_x_axes_ = VecX::Zero();      // the estimate,
   VecX deferred_x_command_ = VecX::Zero();   // the commanded state before the feedback,
@@ -235,6 +248,7 @@ class ControlCycle {
   VecX alternative_x0_ = VecX::Zero();    // the job's copies of the predicted state
   std::vector<VecY> alternative_preview_;  // and of the reference (the caller's may change meanwhile)
   double last_preparation_s_ = 0.0;
+  double last_exchange_s_ = 0.0;
   AxisKalmanFilter kalman_;
   MeasurementGuard guard_;
   Supervisor supervisor_;

@@ -153,6 +153,7 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("qp_dump.max_files", c.qp_dump_max_files, e.qp_dump_max_files, &d);
   Compare("alternative_plan.enabled", c.alternative.enabled, e.alternative.enabled, &d);
   Compare("alternative_plan.parallel", c.alternative.parallel, e.alternative.parallel, &d);
+  Compare("alternative_plan.preparation_wait", c.alternative.preparation_wait, e.alternative.preparation_wait, &d);
   Compare("alternative_plan.margin", c.alternative.margin, e.alternative.margin, &d);
   Compare("alternative_plan.check_interval", c.alternative.check_interval, e.alternative.check_interval, &d);
   Compare("alternative_plan.confirmations", c.alternative.confirmations, e.alternative.confirmations, &d);

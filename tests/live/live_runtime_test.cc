@@ -274,8 +274,7 @@ TEST_F(LiveSession, TwoPlansInParallelKeepTheAnswersOnTime) {
                                     "supervisor.max_consecutive_overruns = 1000\n"
                                     "alternative_plan.enabled = 1\n"
                                     "alternative_plan.parallel = 1\n"
-                                    "rti.injected_iteration_delay = 0.007\n"
-                                    "rti.preparation_budget = 0.009\n";
+                                    "rti.injected_iteration_delay = 0.007\n";
   const Result r = Run("--reference=ref.h5 --log=live.h5 --config=two.cfg", "--duration=25 --max_late=20");
   EXPECT_EQ(r.live_exit, 0) << r.live_output << r.robot_output;
   EXPECT_NE(r.live_output.find("end_of_reference"), std::string::npos) << r.live_output;

@@ -34,8 +34,8 @@ using cms::testing::BatterySignal;
 
 constexpr double kLimitTolerance = 1e-9;  // the plant's largest excursion beyond Table II
 constexpr double kObjectiveTolerance = 1e-12;  // relative, of two sums of the same terms
-// A preparation budget no preparation of these tests comes near: the parallel second plan is never late.
-constexpr double kNeverLateBudget = 10.0;  // [s]
+// A wait for the parallel second plan no preparation of these tests comes near: it is never late.
+constexpr double kNeverLateWait = 10.0;  // [s]
 // A lead of the second plan (relative) that some exchanges on the wrist cue of StepOnAWristCue reach
 // and others do not (the two plans there stay within about 1 % of each other).
 constexpr double kImmediateLead = 0.003;
@@ -145,7 +145,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
       "alternative_plan.enabled = 1\nalternative_plan.margin = 0.05\nalternative_plan.check_interval = 10\n"
       "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
       "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n"
-      "alternative_plan.confirmations = 4\nalternative_plan.immediate_margin = 0.3\n",
+      "alternative_plan.confirmations = 4\nalternative_plan.immediate_margin = 0.3\n"
+      "alternative_plan.preparation_wait = 0.002\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
@@ -155,6 +156,7 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_EQ(o.alternative.check_interval, 10);
   EXPECT_EQ(o.alternative.confirmations, 4);
   EXPECT_DOUBLE_EQ(o.alternative.immediate_margin, 0.3);
+  EXPECT_DOUBLE_EQ(o.alternative.preparation_wait, 0.002);
   EXPECT_DOUBLE_EQ(o.alternative.distinct_wrist, 0.3);
   EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
   EXPECT_FALSE(o.alternative.wait_for_distinct_mirror);  // its default is 1
@@ -167,7 +169,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
                                 "alternative_plan.check_interval = 0", "alternative_plan.confirmations = 0",
                                 "alternative_plan.confirmations = 1.5", "alternative_plan.immediate_margin = 1",
                                 "alternative_plan.distinct_wrist = 0",
-                                "alternative_plan.useless_ratio = 1", "alternative_plan.levenberg_marquardt = -1"}) {
+                                "alternative_plan.useless_ratio = 1", "alternative_plan.levenberg_marquardt = -1",
+                                "alternative_plan.preparation_wait = -0.001", "alternative_plan.preparation_wait = 2"}) {
     ControlCycleOptions other;
     ConfigFile c = ConfigFile::Parse(bad + "\n", "test");
     try {
@@ -230,7 +233,7 @@ void ExpectTwoPlanCycleNeverAllocates(bool parallel) {
   ControlCycleOptions options;
   options.alternative.enabled = true;
   options.alternative.parallel = parallel;
-  options.rti.preparation_budget_s = kNeverLateBudget;
+  options.alternative.preparation_wait = kNeverLateWait;
   options.alternative.check_interval = 2;  // restarts on the mirror way within the guarded steps
   ControlCycle<Model> cycle(p, options, p.x_neutral());
   PlantSimulator plant(p, PlantOptions(), p.x_neutral());
@@ -382,7 +385,7 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
     ClosedLoopOptions options;
     options.cycle.alternative.enabled = two_plans;
     options.cycle.alternative.parallel = parallel;
-    options.rti.preparation_budget_s = kNeverLateBudget;  // max_sqp_iterations 1: no other effect
+    options.cycle.alternative.preparation_wait = kNeverLateWait;
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
     *run = RunClosedLoop(p, reference, options, summary);
@@ -458,8 +461,8 @@ TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
   }
 }
 
-// Two plans in parallel whose second plan is slowed to `slow_second` [s] per preparation against a
-// preparation budget of `budget`, `cycles` cycles of a yaw and lateral cue with a pause of `pause` [s]
+// Two plans in parallel whose second plan is slowed to `slow_second` [s] per preparation, the preparation
+// waiting for it up to `wait` [s], `cycles` cycles of a yaw and lateral cue with a pause of `pause` [s]
 // after each (0: back to back); the commands, the longest preparation and the cycle's counts.
 struct LateRun {
   std::vector<VecU> commands;
@@ -468,7 +471,7 @@ struct LateRun {
 };
 // After each cycle: a pause of `pause` seconds; with `until_idle`, then also until the worker has ended
 // its job (at most kIdleWait), so that a late job ends before the next cycle whatever the host's load.
-LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second, int cycles, double pause,
+LateRun RunWithASlowSecondPlan(bool two_plans, double wait, double slow_second, int cycles, double pause,
                                bool until_idle = false) {
   constexpr double kIdleWait = 5.0;  // [s]
   CmsParameters p = DefaultParameters();
@@ -477,7 +480,7 @@ LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second
   ControlCycleOptions options;
   options.alternative.enabled = two_plans;
   options.alternative.parallel = true;
-  options.rti.preparation_budget_s = budget;
+  options.alternative.preparation_wait = wait;
   ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
   cycle.mutable_alternative().InjectIterationDelay(slow_second);
   PlantSimulator plant(p, PlantOptions(), p.x_neutral());
@@ -502,15 +505,15 @@ LateRun RunWithASlowSecondPlan(bool two_plans, double budget, double slow_second
   return r;
 }
 
-// A second plan on the worker thread that is never ready within the preparation budget is never used:
+// A second plan on the worker thread that is never ready by the next step is never used:
 // the commands are one plan's, bit for bit, and the preparation is not held up by it.
 TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
-  constexpr double kBudget = 0.004;      // [s]
+  constexpr double kWait = 0.004;        // [s]
   constexpr double kSlowSecond = 0.030;  // [s]
   constexpr double kPause = 0.010;       // [s] after each cycle: about t_s
   constexpr int kCycles = 20;
-  const LateRun one = RunWithASlowSecondPlan(false, kBudget, kSlowSecond, kCycles, kPause);
-  const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause);
+  const LateRun one = RunWithASlowSecondPlan(false, kWait, kSlowSecond, kCycles, kPause);
+  const LateRun two = RunWithASlowSecondPlan(true, kWait, kSlowSecond, kCycles, kPause);
   EXPECT_EQ(two.swaps, 0);
   // Every start is late; the cycles while it runs (two or three here) find the worker busy, run one
   // plan, and start it again on the mirror way once it is done.
@@ -518,7 +521,7 @@ TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
   EXPECT_GE(two.restarts, 2);
   ASSERT_EQ(one.commands.size(), two.commands.size());
   for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
-  // Not waited for beyond the budget: the preparation ends within it plus the plan's own time, under the
+  // Not waited for beyond the wait: the preparation ends within it plus the plan's own time, under the
   // 30 ms the second plan takes (15 ms under ThreadSanitizer, which slows everything).
   EXPECT_LT(two.longest_preparation, kSlowSecond) << "one plan's longest " << one.longest_preparation << " s";
 }
@@ -528,12 +531,12 @@ TEST(TwoPlans, ALateSecondPlanIsNotWaitedForAndNotUsed) {
 TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay) {
   // The plan's own preparation (a few tenths of a millisecond) never lasts as long as the second's, and
   // each cycle waits for the second's job to end before the next one begins.
-  constexpr double kBudget = 0.001;      // [s]
+  constexpr double kWait = 0.001;        // [s]
   constexpr double kSlowSecond = 0.020;  // [s]
   constexpr double kPause = 0.010;       // [s]
   constexpr int kCycles = 15;
-  const LateRun one = RunWithASlowSecondPlan(false, kBudget, kSlowSecond, kCycles, kPause);
-  const LateRun two = RunWithASlowSecondPlan(true, kBudget, kSlowSecond, kCycles, kPause, /*until_idle=*/true);
+  const LateRun one = RunWithASlowSecondPlan(false, kWait, kSlowSecond, kCycles, kPause);
+  const LateRun two = RunWithASlowSecondPlan(true, kWait, kSlowSecond, kCycles, kPause, /*until_idle=*/true);
   // Every cycle but those that wait for a distinct mirror (the first, at rest) is late.
   EXPECT_GT(two.late, 0);
   EXPECT_EQ(two.late + two.waits, kCycles);
@@ -541,6 +544,88 @@ TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay
   EXPECT_EQ(two.swaps, 0);
   ASSERT_EQ(one.commands.size(), two.commands.size());
   for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
+}
+
+// With no wait in the preparation, a parallel second plan that is ready by the next step is compared
+// there, before its feedback: the run is the one-thread run of two plans to the last bit, exchanges
+// included, and the preparation takes the plan's time only.
+TEST(TwoPlans, ASecondPlanReadyByTheNextStepIsComparedThereAsOnOneThread) {
+  constexpr double kSlowSecond = 0.003;  // [s] per preparation of the second plan
+  constexpr double kIdleWait = 5.0;      // [s] at most, for the worker before each step
+  constexpr int kCycles = 120;
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;
+  struct Run {
+    std::vector<VecU> commands;
+    long swaps = 0, swaps_in_step = 0, late = 0;
+    double shortest_preparation = 1e300, longest_exchange = 0.0;
+  };
+  const auto run = [&](bool parallel) {
+    ControlCycleOptions options;
+    options.alternative.enabled = true;
+    options.alternative.parallel = parallel;
+    options.alternative.preparation_wait = 0.0;
+    options.alternative.wait_for_distinct_mirror = false;  // compared in every cycle
+    options.alternative.margin = 0.0;                      // exchanges on this cue
+    ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+    cycle.mutable_alternative().InjectIterationDelay(kSlowSecond);
+    PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+    std::vector<VecY> preview(p.horizon + 1);
+    VecY rest;
+    rest << p.rest_specific_force(), Vec3::Zero();
+    Run r;
+    for (int i = 0; i < kCycles; ++i) {
+      for (int k = 0; k <= p.horizon; ++k) {
+        preview[k] = rest;
+        preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
+        preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
+      }
+      cycle.Prepare(&preview);
+      r.shortest_preparation = std::min(r.shortest_preparation, cycle.last_preparation_time_s());
+      // The rest of the cycle: the worker ends its job before the step (bounded).
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(kIdleWait);
+      while (cycle.plan_worker() && cycle.plan_worker()->busy() && std::chrono::steady_clock::now() < give_up) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+      const long swaps = cycle.alternative_swaps();
+      const PlantMeasurement m = plant.Measure();
+      CycleInput in;
+      in.preview = &preview;
+      in.time = i * p.sample_time;
+      in.q_measured = m.q;
+      in.v_measured_axes_0_7 = m.v_axes_0_7;
+      const CycleOutput out = cycle.Step(in);
+      EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
+      r.swaps_in_step += cycle.alternative_swaps() - swaps;
+      r.longest_exchange = std::max(r.longest_exchange, cycle.last_exchange_time_s());
+      r.commands.push_back(out.command.command_acceleration);
+      plant.Step(out.command.increment);
+    }
+    r.swaps = cycle.alternative_swaps();
+    r.late = cycle.alternative_late();
+    return r;
+  };
+  const Run one_thread = run(false);
+  const Run parallel = run(true);
+  std::printf("exchanges %ld (%ld of them in the step), shortest preparation %.2f ms (one thread %.2f ms), "
+              "longest comparison in the step %.3f ms\n", parallel.swaps, parallel.swaps_in_step,
+              1e3 * parallel.shortest_preparation, 1e3 * one_thread.shortest_preparation,
+              1e3 * parallel.longest_exchange);
+  EXPECT_EQ(parallel.late, 0);
+  EXPECT_GT(one_thread.swaps, 0);
+  EXPECT_EQ(parallel.swaps, one_thread.swaps);
+  EXPECT_EQ(one_thread.swaps_in_step, 0);  // one thread: compared in the preparation
+  EXPECT_GT(parallel.swaps_in_step, 0);    // the slowed second plan is compared in the step
+  ASSERT_EQ(parallel.commands.size(), one_thread.commands.size());
+  for (std::size_t i = 0; i < parallel.commands.size(); ++i) {
+    EXPECT_EQ(parallel.commands[i], one_thread.commands[i]) << "sample " << i;
+  }
+  // The preparation did not wait for the second plan: some of its preparations were shorter than the
+  // second plan's injected delay alone (all are, on an idle machine); the step timed its comparison.
+  EXPECT_LT(parallel.shortest_preparation, kSlowSecond);
+  EXPECT_GE(one_thread.shortest_preparation, kSlowSecond);
+  EXPECT_GT(parallel.longest_exchange, 0.0);
 }
 
 // An exchange on a small lead waits for `confirmations` compared cycles in a row in which the second
