@@ -257,8 +257,15 @@ void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
   }
   if (options_.rti.feedback_phase == FeedbackPhase::kPredictor && (!cueing || preview != nullptr)) {
     // The filter has predicted the next sample at the end of Step(): the QP is solved for it.
-    const bool two_plans = cueing && options_.alternative.enabled && BeginAlternative(*preview);
+    bool two_plans = cueing && options_.alternative.enabled && BeginAlternative(*preview);
     controller_.Prepare(kalman_.state(), cueing ? *preview : rest_preview_);
+    if (alternative_retry_) {
+      // A late job was still running when the preparation began and has kept the step it missed: if
+      // it is done now, the second plan takes that step and is prepared for this cycle after all (its
+      // job then has the rest of the cycle); if not, it starts again on the mirror way.
+      two_plans = BeginAlternative(*preview);  // with alternative_retry_ set: no second retry
+      alternative_retry_ = false;
+    }
     if (two_plans) FinishAlternative(*preview, start);
   } else {
     controller_.Prepare();
@@ -277,9 +284,16 @@ template <typename Model>
 bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
   const int N = params_.horizon;
   if ((worker_ && worker_->busy()) || static_cast<int>(preview.size()) < N + 1) {
-    // Still on a job that was late a cycle ago, or no reference for the prediction (the plan's QP is
-    // not solved either): this cycle runs one plan, and the next starts the second one again on the
-    // mirror way (it has missed a step).
+    // Still on a job that was late at the last step, or no reference for the prediction (the plan's
+    // QP is not solved either). A late job whose missed step is kept is looked at again after the
+    // plan's preparation (Prepare); otherwise this cycle runs one plan, and the next starts the second
+    // one again on the mirror way (it has missed a step).
+    const bool retry = worker_ && worker_->busy() && alternative_step_deferred_ && !alternative_retry_ &&
+                       !alternative_restart_pending_ && static_cast<int>(preview.size()) >= N + 1;
+    if (retry) {
+      alternative_retry_ = true;
+      return false;
+    }
     alternative_restart_pending_ = true;
     alternative_step_deferred_ = false;
     return false;

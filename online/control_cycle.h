@@ -225,6 +225,7 @@ class ControlCycle {
   bool alternative_restart_pending_ = true;  // start it on the mirror way at the next Prepare()
   bool alternative_late_in_flight_ = false;  // parallel: this cycle's preparation of it was late
   bool alternative_compare_pending_ = false;  // parallel: not ready within the wait, Step() compares
+  bool alternative_retry_ = false;            // parallel: a late job ran on at the preparation's start
   double pending_j_plan_ = 0.0;               // the plan's objective for that comparison
   bool alternative_step_deferred_ = false;   // Step() kept its step for the next preparation:
   VecX deferred_x_axes_ = VecX::Zero();      // the estimate,

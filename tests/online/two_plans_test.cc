@@ -546,6 +546,74 @@ TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay
   for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
 }
 
+// A late job that ends while the plan is prepared in the next cycle is not lost: the second plan takes
+// the step it missed right after the plan's preparation and goes on from there, on its way. Cycles in
+// the live order (preparation, the rest of the cycle, step); one short cycle makes a job late, and
+// from then on every job is late for its step (it starts after the plan's preparation) but done
+// within the next one: one start on the mirror way in all.
+TEST(TwoPlans, ALateJobDoneWithinThePlansNextPreparationTakesItsStepThereAndKeepsItsWay) {
+  constexpr double kSlowPlan = 0.040;    // [s] per preparation of the plan
+  constexpr double kSlowSecond = 0.060;  // [s] per preparation of the second plan
+  constexpr double kRest = 0.030;        // [s] from a preparation's end to the step: the job fits
+  constexpr double kShortRest = 0.005;   // [s] once: the job is late for the step
+  constexpr int kShortCycle = 3;
+  constexpr int kCycles = 10;
+  CmsParameters p = DefaultParameters();
+  p.horizon = 20;
+  p.fine_stages = p.coarse_stages = 0;
+  struct Run {
+    std::vector<VecU> commands;
+    long late = 0, restarts = 0, swaps = 0;
+  };
+  const auto run = [&](bool two_plans) {
+    ControlCycleOptions options;
+    options.alternative.enabled = two_plans;
+    options.alternative.parallel = true;
+    options.alternative.preparation_wait = 0.0;
+    options.alternative.wait_for_distinct_mirror = false;  // started in the first cycle
+    options.alternative.margin = 0.99;  // compared or not, never exchanged: the commands stay one plan's
+    ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+    cycle.controller().InjectIterationDelay(kSlowPlan);
+    cycle.mutable_alternative().InjectIterationDelay(kSlowSecond);
+    PlantSimulator plant(p, PlantOptions(), p.x_neutral());
+    std::vector<VecY> preview(p.horizon + 1);
+    VecY rest;
+    rest << p.rest_specific_force(), Vec3::Zero();
+    Run r;
+    for (int i = 0; i < kCycles; ++i) {
+      for (int k = 0; k <= p.horizon; ++k) {
+        preview[k] = rest;
+        preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
+        preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
+      }
+      cycle.Prepare(&preview);
+      std::this_thread::sleep_for(std::chrono::duration<double>(i == kShortCycle ? kShortRest : kRest));
+      const PlantMeasurement m = plant.Measure();
+      CycleInput in;
+      in.preview = &preview;
+      in.time = i * p.sample_time;
+      in.q_measured = m.q;
+      in.v_measured_axes_0_7 = m.v_axes_0_7;
+      const CycleOutput out = cycle.Step(in);
+      EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
+      r.commands.push_back(out.command.command_acceleration);
+      plant.Step(out.command.increment);
+    }
+    r.late = cycle.alternative_late();
+    r.restarts = cycle.alternative_restarts();
+    r.swaps = cycle.alternative_swaps();
+    return r;
+  };
+  const Run one = run(false);
+  const Run two = run(true);
+  std::printf("late %ld of %d cycles, starts on the mirror way %ld\n", two.late, kCycles, two.restarts);
+  EXPECT_GE(two.late, kCycles - 1 - kShortCycle);  // from the short cycle on (a loaded host: more)
+  EXPECT_EQ(two.restarts, 1);
+  EXPECT_EQ(two.swaps, 0);
+  ASSERT_EQ(one.commands.size(), two.commands.size());
+  for (std::size_t i = 0; i < one.commands.size(); ++i) EXPECT_EQ(one.commands[i], two.commands[i]) << "sample " << i;
+}
+
 // With no wait in the preparation, a parallel second plan that is ready by the next step is compared
 // there, before its feedback: the run is the one-thread run of two plans to the last bit, exchanges
 // included, and the preparation takes the plan's time only.
