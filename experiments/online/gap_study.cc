@@ -29,10 +29,12 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "core/config.h"
@@ -50,7 +52,7 @@
 #include "online/stage_cost.h"
 
 DEFINE_string(references, "", "comma-separated recordings (.h5, .csv) or dlc:SPEED (km/h)");
-DEFINE_string(yardstick_dir, "out/yardsticks", "where the offline optima are kept (created if missing)");
+DEFINE_string(yardstick_dir, "out/yardsticks", "where the offline optima are kept (created with its parents if missing)");
 DEFINE_string(out, "", "CSV file of the results (one row per variant, reference and pair)");
 DEFINE_string(variants, "all", "comma-separated variant names, or all (see --list)");
 DEFINE_string(pairs, "sm:ideal,am:vibration", "comma-separated controller:plant pairs");
@@ -331,8 +333,12 @@ int Run() {
     if (colon == std::string::npos) throw InputError("--pairs: '" + pair + "': expected MODEL:PLANT");
     pairs.emplace_back(ParseControllerModel(pair.substr(0, colon)), ParsePlantKind(pair.substr(colon + 1)));
   }
-  mkdir(FLAGS_yardstick_dir.c_str(), 0755);
-  if (!FLAGS_runs_dir.empty()) mkdir(FLAGS_runs_dir.c_str(), 0755);
+  for (const std::string& dir : {FLAGS_yardstick_dir, FLAGS_runs_dir}) {
+    if (dir.empty()) continue;
+    std::error_code error;
+    std::filesystem::create_directories(dir, error);  // with its parents
+    if (error) throw InputError(dir + ": cannot create the folder (" + error.message() + ")");
+  }
   const CmsParameters base = DefaultParameters();
   std::vector<Reference> references;
   for (const std::string& spec : Split(FLAGS_references)) references.push_back(LoadReference(spec, base.sample_time));

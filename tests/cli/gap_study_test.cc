@@ -134,6 +134,28 @@ TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
   EXPECT_NE(bad.find("or is named twice"), std::string::npos) << bad;
 }
 
+// The optima's and the runs' folders are created with their parents; one that cannot be is bad input
+// that names it, before anything is solved.
+TEST_F(GapStudy, CreatesNestedFoldersAndRefusesOneThatCannotBe) {
+  const std::string refs = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false ";
+  std::string out;
+  ASSERT_EQ(RunTool("cms_gap_study", refs + "--yardstick_dir=" + dir_ + "/a/b/yardsticks --runs_dir=" + dir_ +
+                                         "/c/d/runs --out=" + dir_ + "/nested.csv",
+                    &out),
+            0)
+      << out;
+  EXPECT_TRUE(std::filesystem::exists(dir_ + "/a/b/yardsticks/fz_sm_m1_hold10.h5")) << out;
+  EXPECT_TRUE(std::filesystem::exists(dir_ + "/c/d/runs/default_fz_SM_ideal.h5")) << out;
+  std::string bad;
+  EXPECT_EQ(RunTool("cms_gap_study", refs + "--yardstick_dir=" + dir_ + "/fz.h5/yardsticks --out=" + dir_ +
+                                         "/bad.csv",
+                    &bad),
+            2)
+      << bad;
+  EXPECT_NE(bad.find(dir_ + "/fz.h5/yardsticks: cannot create the folder"), std::string::npos) << bad;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/bad.csv")) << bad;
+}
+
 // With two restart variants the yardstick is the best of three starts: both further optima are solved
 // (and kept), the variants run in the listed order, and each row has the same yardstick.
 TEST_F(GapStudy, TwoRestartVariantsSolveTheOptimumFromBothRuns) {
