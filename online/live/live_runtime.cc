@@ -240,7 +240,9 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
     cycle.mutable_supervisor().OnAnswer(latency, robot_counted_late, time);
 
     const RtiStepStats& last = cycle.controller().last_step();
-    const double feedback = out.qp_ran ? last.feedback_time_s : 0.0;
+    // The feedback phase: the plans' comparison and exchange the step made (two plans), then the
+    // controller's feedback.
+    const double feedback = out.qp_ran ? last.feedback_time_s + cycle.last_exchange_time_s() : 0.0;
     if (summary.latency_s.size() < capacity) {
       summary.latency_s.push_back(latency);
       summary.preparation_s.push_back(preparation_s);
