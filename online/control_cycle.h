@@ -52,7 +52,8 @@ namespace cms {
 // before its feedback, where it is made if the second plan is ready by then (without waiting: the
 // worker has the whole cycle, the cycle's thread none of its time). One not ready then is late: not
 // used in that cycle (counted in ControlCycle::alternative_late()); it takes the step it missed at the
-// next preparation, and if it is still not done then it is started again on the mirror way. Without
+// next preparation, or, if it still runs when that begins, right after the plan's preparation, and if
+// it is not done by then either it is started again on the mirror way in the cycle after. Without
 // `parallel` it is prepared after the plan on the cycle's thread, without a deadline: the same
 // arithmetic (the commands are the same when none is late), and independent of the machine's load,
 // which simulations want.
