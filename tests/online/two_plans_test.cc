@@ -552,10 +552,13 @@ TEST(TwoPlans, ASecondPlanLateByLessThanACycleTakesTheStepItMissedAndKeepsItsWay
 // from then on every job is late for its step (it starts after the plan's preparation) but done
 // within the next one: one start on the mirror way in all.
 TEST(TwoPlans, ALateJobDoneWithinThePlansNextPreparationTakesItsStepThereAndKeepsItsWay) {
-  constexpr double kSlowPlan = 0.040;    // [s] per preparation of the plan
-  constexpr double kSlowSecond = 0.060;  // [s] per preparation of the second plan
-  constexpr double kRest = 0.030;        // [s] from a preparation's end to the step: the job fits
-  constexpr double kShortRest = 0.005;   // [s] once: the job is late for the step
+  // A job started with the preparation ends 20 ms before the step (kSlowSecond < kSlowPlan + kRest);
+  // after the short cycle it is 25 ms late for the step; one started after a preparation is 40 ms
+  // late for the next step and done 20 ms before the end of the next preparation.
+  constexpr double kSlowPlan = 0.060;    // [s] per preparation of the plan
+  constexpr double kSlowSecond = 0.090;  // [s] per preparation of the second plan
+  constexpr double kRest = 0.050;        // [s] from a preparation's end to the step
+  constexpr double kShortRest = 0.005;   // [s] once
   constexpr int kShortCycle = 3;
   constexpr int kCycles = 10;
   CmsParameters p = DefaultParameters();
