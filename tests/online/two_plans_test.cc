@@ -201,10 +201,12 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
 }
 
 // One cycle at sample i on a yaw and lateral cue that moves the wrist and changes along the run: the
-// preview, the preparation, the measurement and the step; the plant follows the command. Allocation-free.
+// preview, the preparation, the measurement and the step; the plant follows the command. With
+// `wait_for_worker`, the step waits until the second plan's worker is idle (at most 5 s): the rest of
+// the cycle, in which a job the preparation did not wait for ends. Allocation-free.
 template <typename Model>
 CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* cycle, PlantSimulator* plant,
-                            std::vector<VecY>* preview) {
+                            std::vector<VecY>* preview, bool wait_for_worker = false) {
   VecY rest;
   rest << p.rest_specific_force(), Vec3::Zero();
   for (int k = 0; k <= p.horizon; ++k) {
@@ -214,6 +216,11 @@ CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* 
     y[5] = 0.5 * std::sin(0.03 * (i + 4 * k));
   }
   cycle->Prepare(preview);
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (wait_for_worker && cycle->plan_worker() != nullptr && cycle->plan_worker()->busy() &&
+         std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
   const PlantMeasurement m = plant->Measure();
   CycleInput in;
   in.preview = preview;
@@ -225,30 +232,42 @@ CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* 
   return out;
 }
 
+// With `compared_in_step` (parallel only) the preparation does not wait for the second plan and the
+// step compares it.
 template <typename Model>
-void ExpectTwoPlanCycleNeverAllocates(bool parallel) {
+void ExpectTwoPlanCycleNeverAllocates(bool parallel, bool compared_in_step = false) {
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
   p.fine_stages = p.coarse_stages = 0;  // the uniform grid of 48 ms stages, shortened
   ControlCycleOptions options;
   options.alternative.enabled = true;
   options.alternative.parallel = parallel;
-  options.alternative.preparation_wait = kNeverLateWait;
+  options.alternative.preparation_wait = compared_in_step ? 0.0 : kNeverLateWait;
   options.alternative.check_interval = 2;  // restarts on the mirror way within the guarded steps
   ControlCycle<Model> cycle(p, options, p.x_neutral());
+  // The second plan slower than the plan (about 0.3 ms here): not ready at the preparation's end.
+  if (compared_in_step) cycle.mutable_alternative().InjectIterationDelay(0.001);
   PlantSimulator plant(p, PlantOptions(), p.x_neutral());
   std::vector<VecY> preview(p.horizon + 1);
-  const auto step = [&](int i) { StepOnAWristCue(p, i, &cycle, &plant, &preview); };
+  double longest_exchange = 0.0;
+  const auto step = [&](int i) {
+    StepOnAWristCue(p, i, &cycle, &plant, &preview, compared_in_step);
+    longest_exchange = std::max(longest_exchange, cycle.last_exchange_time_s());
+  };
   for (int i = 0; i < 5; ++i) step(i);  // warm up
   const long restarts_before = cycle.alternative_restarts();
   ASSERT_EQ(cycle.plan_worker() != nullptr, parallel);
   if (parallel) cycle.plan_worker()->set_allocation_counter(&testing::ThreadAllocationCount);
+  longest_exchange = 0.0;
   testing::AllocationGuard guard;
   for (int i = 5; i < 300; ++i) step(i);
   EXPECT_EQ(guard.allocations(), 0) << guard.Report();
   if (parallel) {
     EXPECT_EQ(cycle.plan_worker()->job_allocations(), 0);  // the worker's thread
     EXPECT_EQ(cycle.alternative_late(), 0);
+  }
+  if (compared_in_step) {
+    EXPECT_GT(longest_exchange, 0.0);  // the step's comparison ran under the guard
   }
   // The second plan's paths ran under the guard.
   EXPECT_GT(cycle.alternative_restarts(), restarts_before);
@@ -277,6 +296,9 @@ TEST(TwoPlans, PrepareAndStepNeverAllocateOnEitherThreadInParallelSm) {
 }
 TEST(TwoPlans, PrepareAndStepNeverAllocateOnEitherThreadInParallelAm) {
   ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(true);
+}
+TEST(TwoPlans, PrepareAndStepNeverAllocateWhenTheStepComparesTheSecondPlan) {
+  ExpectTwoPlanCycleNeverAllocates<AugmentedStageModel>(true, /*compared_in_step=*/true);
 }
 
 // With wait_for_distinct_mirror the second plan is started on the mirror way only in a cycle where the
