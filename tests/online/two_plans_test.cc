@@ -200,13 +200,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_NE(why.find("advanced step"), std::string::npos) << why;
 }
 
-// One cycle at sample i on a yaw and lateral cue that moves the wrist and changes along the run: the
-// preview, the preparation, the measurement and the step; the plant follows the command. With
-// `wait_for_worker`, the step waits until the second plan's worker is idle (at most 5 s): the rest of
-// the cycle, in which a job the preparation did not wait for ends. Allocation-free.
-template <typename Model>
-CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* cycle, PlantSimulator* plant,
-                            std::vector<VecY>* preview, bool wait_for_worker = false) {
+// The preview at sample i of a yaw and lateral cue that moves the wrist and changes along the run.
+void FillWristCue(const CmsParameters& p, int i, std::vector<VecY>* preview) {
   VecY rest;
   rest << p.rest_specific_force(), Vec3::Zero();
   for (int k = 0; k <= p.horizon; ++k) {
@@ -215,12 +210,23 @@ CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* 
     y[1] += 2.0 * std::sin(0.05 * (i + 4 * k));
     y[5] = 0.5 * std::sin(0.03 * (i + 4 * k));
   }
-  cycle->Prepare(preview);
+}
+
+// The rest of a cycle in which a job the preparation did not wait for ends: until the second plan's
+// worker is idle, at most 5 s.
+template <typename Model>
+void WaitUntilTheWorkerIsIdle(ControlCycle<Model>* cycle) {
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (wait_for_worker && cycle->plan_worker() != nullptr && cycle->plan_worker()->busy() &&
+  while (cycle->plan_worker() != nullptr && cycle->plan_worker()->busy() &&
          std::chrono::steady_clock::now() < give_up) {
     std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
+}
+
+// The step at sample i on the plant's measurement (the preparation done); the plant follows the command.
+template <typename Model>
+CycleOutput StepOnThePlant(const CmsParameters& p, int i, ControlCycle<Model>* cycle, PlantSimulator* plant,
+                           const std::vector<VecY>* preview) {
   const PlantMeasurement m = plant->Measure();
   CycleInput in;
   in.preview = preview;
@@ -232,8 +238,17 @@ CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* 
   return out;
 }
 
-// With `compared_in_step` (parallel only) the preparation does not wait for the second plan and the
-// step compares it.
+// One cycle at sample i on the wrist cue: the preview, the preparation and the step. With
+// `wait_for_worker`, the step comes once the worker is idle. Allocation-free.
+template <typename Model>
+CycleOutput StepOnAWristCue(const CmsParameters& p, int i, ControlCycle<Model>* cycle, PlantSimulator* plant,
+                            std::vector<VecY>* preview, bool wait_for_worker = false) {
+  FillWristCue(p, i, preview);
+  cycle->Prepare(preview);
+  if (wait_for_worker) WaitUntilTheWorkerIsIdle(cycle);
+  return StepOnThePlant(p, i, cycle, plant, preview);
+}
+
 template <typename Model>
 void ExpectTwoPlanCycleNeverAllocates(bool parallel, bool compared_in_step = false) {
   CmsParameters p = DefaultParameters();
@@ -492,10 +507,9 @@ struct LateRun {
   long late = 0, swaps = 0, restarts = 0, waits = 0;
 };
 // After each cycle: a pause of `pause` seconds; with `until_idle`, then also until the worker has ended
-// its job (at most kIdleWait), so that a late job ends before the next cycle whatever the host's load.
+// its job (at most 5 s), so that a late job ends before the next cycle whatever the host's load.
 LateRun RunWithASlowSecondPlan(bool two_plans, double wait, double slow_second, int cycles, double pause,
                                bool until_idle = false) {
-  constexpr double kIdleWait = 5.0;  // [s]
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
   p.fine_stages = p.coarse_stages = 0;
@@ -514,11 +528,7 @@ LateRun RunWithASlowSecondPlan(bool two_plans, double wait, double slow_second, 
     EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
     r.commands.push_back(out.command.command_acceleration);
     std::this_thread::sleep_for(std::chrono::duration<double>(pause));
-    const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(kIdleWait);
-    while (until_idle && cycle.plan_worker() && cycle.plan_worker()->busy() &&
-           std::chrono::steady_clock::now() < give_up) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    }
+    if (until_idle) WaitUntilTheWorkerIsIdle(&cycle);
   }
   r.late = cycle.alternative_late();
   r.swaps = cycle.alternative_swaps();
@@ -602,27 +612,14 @@ TEST(TwoPlans, ALateJobDoneWithinThePlansNextPreparationTakesItsStepThereAndKeep
     cycle.mutable_alternative().InjectIterationDelay(kSlowSecond);
     PlantSimulator plant(p, PlantOptions(), p.x_neutral());
     std::vector<VecY> preview(p.horizon + 1);
-    VecY rest;
-    rest << p.rest_specific_force(), Vec3::Zero();
     Run r;
     for (int i = 0; i < kCycles; ++i) {
-      for (int k = 0; k <= p.horizon; ++k) {
-        preview[k] = rest;
-        preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
-        preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
-      }
+      FillWristCue(p, i, &preview);
       cycle.Prepare(&preview);
       std::this_thread::sleep_for(std::chrono::duration<double>(i == kShortCycle ? kShortRest : kRest));
-      const PlantMeasurement m = plant.Measure();
-      CycleInput in;
-      in.preview = &preview;
-      in.time = i * p.sample_time;
-      in.q_measured = m.q;
-      in.v_measured_axes_0_7 = m.v_axes_0_7;
-      const CycleOutput out = cycle.Step(in);
+      const CycleOutput out = StepOnThePlant(p, i, &cycle, &plant, &preview);
       EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
       r.commands.push_back(out.command.command_acceleration);
-      plant.Step(out.command.increment);
     }
     r.late = cycle.alternative_late();
     r.restarts = cycle.alternative_restarts();
@@ -644,7 +641,6 @@ TEST(TwoPlans, ALateJobDoneWithinThePlansNextPreparationTakesItsStepThereAndKeep
 // included, and the preparation takes the plan's time only.
 TEST(TwoPlans, ASecondPlanReadyByTheNextStepIsComparedThereAsOnOneThread) {
   constexpr double kSlowSecond = 0.003;  // [s] per preparation of the second plan
-  constexpr double kIdleWait = 5.0;      // [s] at most, for the worker before each step
   constexpr int kCycles = 120;
   CmsParameters p = DefaultParameters();
   p.horizon = 20;
@@ -665,35 +661,18 @@ TEST(TwoPlans, ASecondPlanReadyByTheNextStepIsComparedThereAsOnOneThread) {
     cycle.mutable_alternative().InjectIterationDelay(kSlowSecond);
     PlantSimulator plant(p, PlantOptions(), p.x_neutral());
     std::vector<VecY> preview(p.horizon + 1);
-    VecY rest;
-    rest << p.rest_specific_force(), Vec3::Zero();
     Run r;
     for (int i = 0; i < kCycles; ++i) {
-      for (int k = 0; k <= p.horizon; ++k) {
-        preview[k] = rest;
-        preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
-        preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
-      }
+      FillWristCue(p, i, &preview);
       cycle.Prepare(&preview);
       r.shortest_preparation = std::min(r.shortest_preparation, cycle.last_preparation_time_s());
-      // The rest of the cycle: the worker ends its job before the step (bounded).
-      const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(kIdleWait);
-      while (cycle.plan_worker() && cycle.plan_worker()->busy() && std::chrono::steady_clock::now() < give_up) {
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
-      }
+      WaitUntilTheWorkerIsIdle(&cycle);  // the rest of the cycle: the worker ends its job
       const long swaps = cycle.alternative_swaps();
-      const PlantMeasurement m = plant.Measure();
-      CycleInput in;
-      in.preview = &preview;
-      in.time = i * p.sample_time;
-      in.q_measured = m.q;
-      in.v_measured_axes_0_7 = m.v_axes_0_7;
-      const CycleOutput out = cycle.Step(in);
+      const CycleOutput out = StepOnThePlant(p, i, &cycle, &plant, &preview);
       EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
       r.swaps_in_step += cycle.alternative_swaps() - swaps;
       r.longest_exchange = std::max(r.longest_exchange, cycle.last_exchange_time_s());
       r.commands.push_back(out.command.command_acceleration);
-      plant.Step(out.command.increment);
     }
     r.swaps = cycle.alternative_swaps();
     r.late = cycle.alternative_late();
@@ -745,16 +724,10 @@ TEST(TwoPlans, AnExchangeOnASmallLeadWaitsForTheConfirmationsInARow) {
     ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
     PlantSimulator plant(p, PlantOptions(), p.x_neutral());
     std::vector<VecY> preview(p.horizon + 1);
-    VecY rest;
-    rest << p.rest_specific_force(), Vec3::Zero();
     Counts c;
     long lower_in_a_row = 0;
     for (int i = 0; i < 400; ++i) {
-      for (int k = 0; k <= p.horizon; ++k) {
-        preview[k] = rest;
-        preview[k][1] += 2.0 * std::sin(0.05 * (i + 4 * k));
-        preview[k][5] = 0.5 * std::sin(0.03 * (i + 4 * k));
-      }
+      FillWristCue(p, i, &preview);
       const long swaps = cycle.alternative_swaps(), restarts = cycle.alternative_restarts();
       cycle.Prepare(&preview);
       const bool swapped = cycle.alternative_swaps() > swaps;
@@ -772,15 +745,8 @@ TEST(TwoPlans, AnExchangeOnASmallLeadWaitsForTheConfirmationsInARow) {
         lower_in_a_row = 0;
       }
       c.longest_lower_kept = std::max(c.longest_lower_kept, lower_in_a_row);
-      const PlantMeasurement m = plant.Measure();
-      CycleInput in;
-      in.preview = &preview;
-      in.time = i * p.sample_time;
-      in.q_measured = m.q;
-      in.v_measured_axes_0_7 = m.v_axes_0_7;
-      const CycleOutput out = cycle.Step(in);
+      const CycleOutput out = StepOnThePlant(p, i, &cycle, &plant, &preview);
       EXPECT_EQ(out.rti_status, RtiStatus::kOk) << "sample " << i;
-      plant.Step(out.command.increment);
     }
     c.swaps = cycle.alternative_swaps();
     return c;
