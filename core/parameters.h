@@ -42,13 +42,15 @@ struct CmsParameters {
   double sample_time = 0.012;  // t_s
   int stage_steps = 4;         // m, stage length T = m t_s
   // N. The default grid (docs/online.md, "The stage grid" and "Presets"): 48 stages of 12 ms, 48 of
-  // 48 ms, 20 of 96 ms, a 4.8 s horizon; the paper's is N = 60 uniform stages of 48 ms (2.88 s).
-  int horizon = 116;
+  // 48 ms, 60 of 96 ms, an 8.64 s horizon, for two plans (online/control_cycle.h,
+  // AlternativePlanOptions); one plan's is 4.8 s (horizon = 116, coarse_stages = 20: --preset=one_plan48);
+  // the paper's is N = 60 uniform stages of 48 ms (2.88 s).
+  int horizon = 156;
   // docs/online.md, "The stage grid" (online only): the first fine_stages of the N stages are one
   // sample t_s long, the last coarse_stages are coarse_stage_steps samples long, the others m t_s;
   // fine_stages = coarse_stages = 0 is the paper's uniform grid t0 + k T.
   int fine_stages = 48;
-  int coarse_stages = 20;
+  int coarse_stages = 60;
   int coarse_stage_steps = 8;
 
   // docs/model.md, "Frames and signs": kinematics.

@@ -28,7 +28,7 @@ DEFINE_string(model, "sm", "controller model: sm (plain) or am (with the vibrati
 DEFINE_string(plant, "ideal", "simulated plant: ideal or vibration");
 DEFINE_string(warm_start, "", "offline solution (cms_offline) of the same recording to start from");
 DEFINE_bool(track_warm_start, false, "track the warm start's states instead of x_neutral");
-DEFINE_string(preset, "default", "controller setup before --config: default, two_plans, one_plan or paper (docs/online.md, \"Presets\")");
+DEFINE_string(preset, "default", "controller setup before --config: default, two_plans, one_plan48, one_plan or paper (docs/online.md, \"Presets\")");
 DEFINE_string(config, "", "parameter file (core keys, kalman.*, plant.*, guard.*, supervisor.*, cycle.*, rti.*, qp_dump.*)");
 DEFINE_string(fault, "",
               "inject a fault, KIND@TIME[:COUNT] (repeatable, or comma-separated): KIND one of "

@@ -57,9 +57,10 @@ namespace cms {
 // `parallel` it is prepared after the plan on the cycle's thread, without a deadline: the same
 // arithmetic (the commands are the same when none is late), and independent of the machine's load,
 // which simulations want.
+// The built-in values are the default's (docs/online.md, "Presets"): two plans, the second on the worker.
 struct AlternativePlanOptions {
-  bool enabled = false;
-  bool parallel = false;
+  bool enabled = true;
+  bool parallel = true;
   double preparation_wait = 0.0;  // [s], with `parallel`
   double margin = 0.02;
   // An exchange on a small lead waits until the second plan has been lower by `margin` in this many
@@ -67,7 +68,7 @@ struct AlternativePlanOptions {
   // and by `margin`, is taken at once. Right after a start on the mirror way the second plan's
   // objective falls fast and can dip a few per cent below the plan's for some cycles before it settles
   // above it (docs/gap.md, "The exchange's confirmations").
-  int confirmations = 1;
+  int confirmations = 10;
   double immediate_margin = 0.2;
   int check_interval = 21;
   double distinct_wrist = 0.2;

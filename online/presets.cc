@@ -7,7 +7,7 @@
 
 namespace cms {
 
-std::vector<std::string> PresetNames() { return {"default", "two_plans", "one_plan", "paper"}; }
+std::vector<std::string> PresetNames() { return {"default", "two_plans", "one_plan48", "one_plan", "paper"}; }
 
 std::string PresetConfigText(const std::string& name) {
   // The graded grids (docs/online.md, "The stage grid"): `fine` stages of 12 ms, then 48 ms, then
@@ -24,21 +24,33 @@ std::string PresetConfigText(const std::string& name) {
            "rti.advanced_step = 1\n"
            "rti.max_sqp_iterations = 1\n";
   };
+  // Two plans on 8.64 s: 48 x 12 ms, 48 x 48 ms, 60 x 96 ms and the second plan on the wrist's mirror
+  // way, prepared on the second core, with beta = 0.01 while it is the second (docs/gap.md, "Two plans",
+  // "The Levenberg-Marquardt term").
+  const std::string two_plans = graded(48, 60, 156) +
+                                "alternative_plan.enabled = 1\n"
+                                "alternative_plan.parallel = 1\n"
+                                "alternative_plan.levenberg_marquardt = 0.01\n";
   if (name == "default") {
     // The built-in values (core/parameters.h, online/control_cycle.h, online/rti_controller.h), written
-    // out: 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), one plan.
-    return graded(48, 20, 116) + "alternative_plan.enabled = 0\n";
+    // out: two plans; a second plan lower by less than the immediate margin is taken after ten compared
+    // cycles in a row (docs/gap.md, "The exchange's confirmations").
+    return two_plans + "alternative_plan.confirmations = 10\n";
   }
-  if (name == "two_plans") {
-    // 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s) and the second plan on the wrist's mirror way, prepared
-    // on the second core, with beta = 0.01 while it is the second (docs/gap.md, "The Levenberg-Marquardt
-    // term").
-    return graded(48, 60, 156) +
-           "alternative_plan.enabled = 1\nalternative_plan.parallel = 1\nalternative_plan.levenberg_marquardt = 0.01\n";
+  if (name == "two_plans") return two_plans + "alternative_plan.confirmations = 1\n";
+  // One plan; the second plan's keys at the values two plans were measured with on one plan's grids
+  // (docs/gap.md, "Two plans": on one thread, the exchange at the first lower cycle), so that
+  // `alternative_plan.enabled = 1` over these presets is that setup.
+  const std::string one_plan = "alternative_plan.enabled = 0\n"
+                               "alternative_plan.parallel = 0\n"
+                               "alternative_plan.confirmations = 1\n";
+  if (name == "one_plan48") {
+    // 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), one plan: for one core.
+    return graded(48, 20, 116) + one_plan;
   }
   if (name == "one_plan") {
     // 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (4.8 s), one plan: the setup the levers of docs/gap.md start from.
-    return graded(16, 20, 92) + "alternative_plan.enabled = 0\n";
+    return graded(16, 20, 92) + one_plan;
   }
   if (name == "paper") {
     return "stage_steps = 4\n"
@@ -50,10 +62,10 @@ std::string PresetConfigText(const std::string& name) {
            "tightening_alpha = 0.1\n"
            "levenberg_marquardt = 1\n"
            "rti.advanced_step = 0\n"
-           "rti.max_sqp_iterations = 1\n"
-           "alternative_plan.enabled = 0\n";
+           "rti.max_sqp_iterations = 1\n" +
+           one_plan;
   }
-  throw InputError("--preset=" + name + ": unknown preset (expected default, two_plans, one_plan or paper)");
+  throw InputError("--preset=" + name + ": unknown preset (expected default, two_plans, one_plan48, one_plan or paper)");
 }
 
 void ApplyPreset(const std::string& name, CmsParameters* params, ControlCycleOptions* options) {

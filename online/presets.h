@@ -1,17 +1,19 @@
 // Named setups of the online controller (docs/online.md, "Presets"), applied before a user's config
 // file (whose keys then override them):
-//   default  the built-in setup: a graded grid of N = 116 stages (48 x 12 ms, 48 x 48 ms, 20 x 96 ms:
-//            4.8 s), beta = 0.3, no tightening (alpha = 0), the QP in the preparation (advanced step,
-//            docs/online.md "Advanced-step feedback"), one plan; chosen from the gap study (docs/gap.md);
-//   two_plans 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (N = 156, 8.64 s) and two plans (docs/online.md, "Two
-//            plans"), the second prepared on a worker thread with beta = 0.01: closer to the best
-//            achievable motion, for a machine whose second core is free for it (its step time:
-//            docs/online.md, "Two plans");
-//   one_plan 16 x 12 ms, 56 x 48 ms, 20 x 96 ms (N = 92, 4.8 s), one plan: the setup the levers of
-//            docs/gap.md start from;
-//   paper    the paper's Sec. VII controller: N = 60 uniform stages of 48 ms (2.88 s), beta = 1,
-//            alpha = 0.1 over N_tight = 8, the QP in the feedback phase (the real-time iteration of
-//            Sec. III-D as published).
+//   default    the built-in values: two plans (docs/online.md, "Two plans") on a graded grid of N = 156 stages (48 x 12 ms,
+//              48 x 48 ms, 60 x 96 ms: 8.64 s), beta = 0.3 (0.01 for the second plan), no tightening
+//              (alpha = 0), the QP in the preparation (advanced step, docs/online.md "Advanced-step
+//              feedback"), the second plan prepared on a worker thread (the second core) and taken on a
+//              lead below the immediate margin after ten compared cycles in a row; chosen from the gap
+//              study (docs/gap.md);
+//   two_plans  the same with the exchange at the first compared cycle with a lead;
+//   one_plan48 one plan on 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (N = 116, 4.8 s), for
+//              a machine without a free second core;
+//   one_plan   16 x 12 ms, 56 x 48 ms, 20 x 96 ms (N = 92, 4.8 s), one plan: the setup the levers of
+//              docs/gap.md start from;
+//   paper      the paper's Sec. VII controller: N = 60 uniform stages of 48 ms (2.88 s), beta = 1,
+//              alpha = 0.1 over N_tight = 8, the QP in the feedback phase (the real-time iteration of
+//              Sec. III-D as published).
 #pragma once
 
 #include <string>
@@ -22,7 +24,7 @@
 
 namespace cms {
 
-// "default", "two_plans", "one_plan", "paper".
+// "default", "two_plans", "one_plan48", "one_plan", "paper".
 std::vector<std::string> PresetNames();
 // The preset's config keys (core/config.h syntax). Throws InputError naming --preset and the names
 // for an unknown one.

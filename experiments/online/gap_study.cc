@@ -71,7 +71,7 @@ DEFINE_string(custom, "", "one more variant, custom, of --custom_preset: config 
 DEFINE_bool(live_timing, false,
             "every variant's cycles a t_s apart on the steady clock, as live (ClosedLoopOptions::cycle_period_s); "
             "the variants named _live have it anyway");
-DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, two_plans, one_plan or paper)");
+DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, two_plans, one_plan48, one_plan or paper)");
 DEFINE_double(end_hold, 10.0,
               "seconds of the reference's last sample held after its end for the offline optima (compared "
               "over the original samples; 0: the recording as it is; docs/gap.md, \"The recording's end\")");
@@ -151,9 +151,15 @@ std::vector<Variant> Variants() {
       {"one_plan_beta0.01", "one_plan", "levenberg_marquardt = 0.01\n", "one plan with beta = 0.01"},
       {"one_plan_tightened", "one_plan", "tightening_alpha = 0.1\n", "one plan with the tightening of eq. (14)"},
       {"one_plan_sqp2", "one_plan", "rti.max_sqp_iterations = 2\n", "one plan, two Gauss-Newton iterations when they fit"},
-      {"default", "default", "", "the default: 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
+      {"one_plan48", "one_plan48", "", "one plan: 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
+      {"default", "default", "",
+       "the default: two plans on 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), ten confirmations, here on one thread"},
+      {"default_live", "default", "alternative_plan.parallel = 1\n",
+       "the default as the live runtime runs it: the second plan on the worker thread, a cycle every t_s "
+       "(its run depends on the machine's load)",
+       true},
       {"two_plans", "two_plans", "",
-       "48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s) and two plans, here on one thread"},
+       "the default's two plans with the exchange at the first lower cycle, here on one thread"},
       {"two_plans_live", "two_plans", "alternative_plan.parallel = 1\n",
        "two_plans as the live runtime runs it: the second plan on the worker thread, a cycle every t_s "
        "(its run depends on the machine's load)",

@@ -117,7 +117,7 @@ class BestAchievable {
   double optimum_ = 0.0;
 };
 
-// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the default measures 1.003
+// The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the default measures 0.996
 // and the paper's setup 1.56.
 TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
   constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
@@ -130,6 +130,22 @@ TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet
   // The paper's setup is far from it on this signal: the bound tells the setups apart.
   EXPECT_GT(paper_gap, 1.3);
   std::printf("gap: default %.4f, paper %.4f\n", default_gap, paper_gap);
+}
+
+// The battery's f_x pulse (4 m/s^2, 3 s; 11 s in all) needs the robot prepared seconds ahead: the
+// default's two plans on 8.64 s measure 1.004 of the best achievable motion, one plan on 4.8 s
+// (--preset=one_plan48) 1.110 (docs/gap.md, "One plan on every reference").
+TEST(ClosedLoop, DefaultsLongHorizonFollowsTheFxPulseWhereOnePlanOnFourPointEightSecondsDoesNot) {
+  constexpr double kGapBound = 1.10;      // the default's target on every reference of the gap study
+  constexpr double kOnePlanExcess = 0.05;  // one plan's gap is at least this much above the default's
+  const BestAchievable best(BatterySignal("f_x_pulse_A4_D3.h5", DefaultParameters().sample_time));
+  ASSERT_TRUE(best.converged());
+  const double default_gap = best.Gap("default"), one_plan_gap = best.Gap("one_plan48");
+  RecordProperty("default_gap", std::to_string(default_gap));
+  RecordProperty("one_plan48_gap", std::to_string(one_plan_gap));
+  EXPECT_LE(default_gap, kGapBound);
+  EXPECT_GT(one_plan_gap, default_gap + kOnePlanExcess);
+  std::printf("f_x pulse: gap default %.4f, one_plan48 %.4f\n", default_gap, one_plan_gap);
 }
 
 // The battery's vertical doublet (2 m/s^2, 3 s; 11 s in all) asks for more than the robot can give, and
@@ -223,26 +239,45 @@ TEST(ClosedLoop, ApplyPresetSetsTheOptionsTheRunUses) {
   EXPECT_EQ(p.horizon, 60);
   EXPECT_EQ(options.kalman.initial_std_q, ClosedLoopOptions::TightPrior().initial_std_q);
   EXPECT_FALSE(options.cycle.alternative.enabled);
-  ApplyPreset("two_plans", &p, &options);
+  ApplyPreset("default", &p, &options);
   EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
   EXPECT_EQ(p.horizon, 156);
   EXPECT_EQ(p.fine_stages, 48);
   EXPECT_EQ(p.coarse_stages, 60);
   EXPECT_NEAR(p.horizon_time(), 8.64, 1e-12);
+  EXPECT_DOUBLE_EQ(p.levenberg_marquardt, 0.3);
   EXPECT_TRUE(options.cycle.alternative.enabled);
   EXPECT_TRUE(options.cycle.alternative.parallel);
+  EXPECT_EQ(options.cycle.alternative.confirmations, 10);
+  EXPECT_DOUBLE_EQ(options.cycle.alternative.levenberg_marquardt, 0.01);
+  ApplyPreset("two_plans", &p, &options);  // the default's plans, the exchange at the first lower cycle
+  EXPECT_EQ(p.horizon, 156);
+  EXPECT_TRUE(options.cycle.alternative.enabled);
+  EXPECT_TRUE(options.cycle.alternative.parallel);
+  EXPECT_EQ(options.cycle.alternative.confirmations, 1);
   ApplyPreset("one_plan", &p, &options);
   EXPECT_EQ(p.horizon, 92);
   EXPECT_EQ(p.fine_stages, 16);
   EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
   EXPECT_FALSE(options.cycle.alternative.enabled);
-  ApplyPreset("two_plans", &p, &options);
-  ApplyPreset("default", &p, &options);
-  EXPECT_EQ(options.rti.feedback_phase, FeedbackPhase::kPredictor);
-  EXPECT_EQ(p.horizon, DefaultParameters().horizon);
+  ApplyPreset("one_plan48", &p, &options);  // one plan on 4.8 s
+  EXPECT_EQ(p.horizon, 116);
   EXPECT_EQ(p.fine_stages, 48);
+  EXPECT_EQ(p.coarse_stages, 20);
   EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
   EXPECT_FALSE(options.cycle.alternative.enabled);  // every preset sets it
+  ApplyPreset("default", &p, &options);  // the built-in values
+  const CmsParameters built_in = DefaultParameters();
+  const AlternativePlanOptions built_in_plans;
+  EXPECT_EQ(p.horizon, built_in.horizon);
+  EXPECT_EQ(p.fine_stages, built_in.fine_stages);
+  EXPECT_EQ(p.coarse_stages, built_in.coarse_stages);
+  EXPECT_EQ(p.levenberg_marquardt, built_in.levenberg_marquardt);
+  EXPECT_EQ(p.tightening_alpha, built_in.tightening_alpha);
+  EXPECT_EQ(options.cycle.alternative.enabled, built_in_plans.enabled);
+  EXPECT_EQ(options.cycle.alternative.parallel, built_in_plans.parallel);
+  EXPECT_EQ(options.cycle.alternative.confirmations, built_in_plans.confirmations);
+  EXPECT_EQ(options.cycle.alternative.levenberg_marquardt, built_in_plans.levenberg_marquardt);
   EXPECT_THROW(ApplyPreset("nonesuch", &p, &options), InputError);
 }
 

@@ -15,9 +15,9 @@ namespace {
 // Composition of two stages in floating point against one: rounding only.
 constexpr double kCompositionTolerance = 1e-10;
 
-TEST(StageGrid, DefaultIsFortyEightFineFortyEightMediumAndTwentyCoarseStagesOverFourPointEightSeconds) {
+TEST(StageGrid, DefaultIsFortyEightFineFortyEightMediumAndSixtyCoarseStagesOverEightPointSixFourSeconds) {
   const CmsParameters p = DefaultParameters();
-  ASSERT_EQ(p.horizon, 116);
+  ASSERT_EQ(p.horizon, 156);
   for (int k = 0; k < p.horizon; ++k) {
     const int expected = k < 48 ? 1 : k < 96 ? p.stage_steps : p.coarse_stage_steps;
     EXPECT_EQ(p.steps_of_stage(k), expected) << k;
@@ -26,8 +26,8 @@ TEST(StageGrid, DefaultIsFortyEightFineFortyEightMediumAndTwentyCoarseStagesOver
   EXPECT_EQ(p.stage_offset(0), 0);
   EXPECT_EQ(p.stage_offset(48), 48);
   EXPECT_EQ(p.stage_offset(96), 48 + 48 * 4);
-  EXPECT_EQ(p.stage_offset(116), 48 + 48 * 4 + 20 * 8);  // 400 samples
-  EXPECT_NEAR(p.horizon_time(), 4.8, 1e-12);
+  EXPECT_EQ(p.stage_offset(156), 48 + 48 * 4 + 60 * 8);  // 720 samples
+  EXPECT_NEAR(p.horizon_time(), 8.64, 1e-12);
 }
 
 TEST(StageGrid, UniformGridWithoutFineAndCoarseStages) {
