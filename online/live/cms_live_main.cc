@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "core/config.h"
 #include "io/cli.h"
@@ -35,7 +36,7 @@ DEFINE_string(log, "", "the session's log (HDF5: the Trajectory layout plus /liv
 DEFINE_string(config, "",
               "parameter file (core keys, kalman.*, guard.*, supervisor.*, cycle.*, rti.*, rsi.sign, rsi.offset)");
 DEFINE_string(warm_start, "", "offline solution of the --reference recording to start cueing on");
-DEFINE_string(preset, "default", "controller setup before --config: default, two_plans, one_plan or paper (docs/online.md, \"Presets\")");
+DEFINE_string(preset, "default", "controller setup before --config: default, two_plans, one_plan48, one_plan or paper (docs/online.md, \"Presets\")");
 DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle (warns if not permitted)");
 DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
 DEFINE_int32(worker_cpu, 0, "CPU of the second plan's worker thread with --realtime (alternative_plan.parallel = 1)");
@@ -105,7 +106,15 @@ int main(int argc, char** argv) {
     if (FLAGS_realtime && two_plans.enabled && two_plans.parallel && FLAGS_worker_cpu == FLAGS_cpu) {
       // Both at SCHED_FIFO on one CPU, the cycle's wait for the second plan would keep it from running.
       return Fail("--worker_cpu must differ from --cpu with --realtime and two plans in parallel "
-                  "(alternative_plan.parallel = 1, as in --preset=two_plans)");
+                  "(alternative_plan.parallel = 1, as in --preset=default)");
+    }
+    if (two_plans.enabled && two_plans.parallel && std::thread::hardware_concurrency() < 2) {
+      // The second plan would share the cycle's CPU: mostly late, and then the run is one plan's on the
+      // two plans' long grid (docs/online.md, "Two plans").
+      std::fprintf(stderr,
+                   "cms_live: warning: two plans in parallel (alternative_plan.parallel = 1, --preset=default) need "
+                   "a second core and this machine reports %u; --preset=one_plan48 is the setup for one core\n",
+                   std::thread::hardware_concurrency());
     }
     if (!FLAGS_reference.empty()) {
       recording = cms::ReadRecording(FLAGS_reference);
@@ -163,6 +172,10 @@ int main(int argc, char** argv) {
               (unsigned long long)c.unusable_answered, (unsigned long long)c.out_of_order,
               (unsigned long long)summary.robot_delay, summary.overruns,
               (unsigned long long)summary.records_lost);
+  if (options.cycle.alternative.enabled) {
+    std::printf("two plans: %ld exchanged, %ld second plans started on the mirror way, %ld second plans late\n",
+                summary.alternative_swaps, summary.alternative_restarts, summary.alternative_late);
+  }
   if (!FLAGS_log.empty()) std::printf("wrote %s\n", FLAGS_log.c_str());
   if (summary.end == cms::live::LiveEnd::kWashedOut) return cms::cli::kExitOk;
   std::fprintf(stderr, "cms_live: the session ended: %s%s%s\n", cms::live::ToString(summary.end),

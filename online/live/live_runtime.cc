@@ -337,6 +337,9 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
   summary.transitions.assign(sup.transitions().begin(), sup.transitions().begin() + sup.num_transitions());
   summary.robot_link = link.counters();
   summary.robot_delay = last_delay;
+  summary.alternative_swaps = cycle.alternative_swaps();
+  summary.alternative_restarts = cycle.alternative_restarts();
+  summary.alternative_late = cycle.alternative_late();
   if (summary.end != LiveEnd::kRobotSilent || summary.final_state == SupervisorState::kHold ||
       summary.final_state == SupervisorState::kFaultHold) {
     if (!inside) {

@@ -66,6 +66,9 @@ struct LiveSummary {
   long overruns = 0;              // cycles whose next datagram arrived before the cycle was done
   std::uint64_t robot_delay = 0;  // the robot's own count of late answers (last Delay seen)
   std::uint64_t records_lost = 0;
+  // Two plans (ControlCycle): plans exchanged, second plans started on the mirror way, and, in parallel,
+  // second plans not ready by the next cycle's step (not compared in that cycle).
+  long alternative_swaps = 0, alternative_restarts = 0, alternative_late = 0;
   SupervisorState final_state = SupervisorState::kStartup;
   TransitionReason fault_reason = TransitionReason::kNone;
   std::vector<SupervisorTransition> transitions;

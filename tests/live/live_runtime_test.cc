@@ -141,8 +141,9 @@ TEST_F(LiveSession, RobotMotionEqualsTheClosedLoopSimulationWhenNoAnswerIsLate) 
                              " --out=" + Path("online.h5") + " --config=" + Path("online.cfg") + " > /dev/null";
   ASSERT_EQ(std::system(online.c_str()), 0);
   const Trajectory sim = ReadTrajectory(Path("online.h5"));
-  // A late answer (the robot holds) changes the motion; on a loaded machine one can happen, so the
-  // session is repeated, at most three times, until none was late while the reference ran.
+  // A late answer (the robot holds) or a late second plan changes the motion; on a loaded machine one
+  // can happen, so the session is repeated, at most three times, until none was late while the
+  // reference ran.
   double diff = std::numeric_limits<double>::infinity();
   for (int attempt = 0; attempt < 3; ++attempt) {
     const Result r = Run("--reference=ref.h5 --log=live.h5 --config=live.cfg",
@@ -156,6 +157,12 @@ TEST_F(LiveSession, RobotMotionEqualsTheClosedLoopSimulationWhenNoAnswerIsLate) 
     const double late = h5::ReadVector(file, "robot/late", robot.time.size()).head(sim.q.rows()).sum();
     if (late > 0) {
       std::printf("attempt %d: %g late answers while the reference ran; repeating\n", attempt, late);
+      continue;
+    }
+    // The default's second plan on the worker thread: one late is not compared in its cycle, which
+    // changes the motion too.
+    if (r.live_output.find(", 0 second plans late") == std::string::npos) {
+      std::printf("attempt %d: a second plan was late; repeating\n", attempt);
       continue;
     }
     diff = (robot.q.topRows(sim.q.rows()) - sim.q).cwiseAbs().maxCoeff();
