@@ -8,7 +8,7 @@
 # The setups:
 #   fine32, fine48, fine64
 #                      32, 48 and 64 stages of 12 ms first (one plan has 16), the same 4.8 s;
-#                      fine48 is the default
+#                      fine48 is --preset=one_plan48
 #   terminal_velocity  Table III's terminal velocity weight 10 -> 1 with |v_N| <= v_max
 #   sqp2, sqp3         two and three Gauss-Newton iterations a cycle, time for all
 #   two_plans48, two_plans62, two_plans72, two_plans86

@@ -42,7 +42,7 @@ DEFINE_string(runs_dir, "",
 DEFINE_string(plant_config, "",
               "config file (core model keys) for the simulated plant only (its vibration model and delays); "
               "default: the controller's model");
-DEFINE_string(preset, "default", "controller setup of the table: default, two_plans, one_plan or paper (docs/online.md, \"Presets\")");
+DEFINE_string(preset, "default", "controller setup of the table: default, two_plans, one_plan48, one_plan or paper (docs/online.md, \"Presets\")");
 DEFINE_string(beside, "",
               "a second controller setup (a preset name, e.g. paper) whose errors each table shows beside the first's "
               "(its runs are not written to --runs_dir)");
@@ -143,8 +143,9 @@ std::string JsonString(const std::string& s) {
   return out + "\"";
 }
 
-// The controller setup in words: the stage grid, beta, alpha and where the QP is solved.
-std::string DescribeSetup(const std::string& preset, const cms::CmsParameters& p, const cms::RtiOptions& rti) {
+// The controller setup in words: the stage grid, beta, alpha, where the QP is solved and the plans.
+std::string DescribeSetup(const std::string& preset, const cms::CmsParameters& p, const cms::RtiOptions& rti,
+                          const cms::AlternativePlanOptions& plans) {
   std::ostringstream d;
   d << "`--preset=" << preset << "`: N = " << p.horizon << " stages (";
   const int medium = p.horizon - p.fine_stages - p.coarse_stages;
@@ -160,6 +161,15 @@ std::string DescribeSetup(const std::string& preset, const cms::CmsParameters& p
   d << "; " << Fmt(p.horizon_time()) << " s), beta = " << Fmt(p.levenberg_marquardt) << ", alpha = "
     << Fmt(p.tightening_alpha) << " over N_tight = " << p.tightening_steps << ", the QP in the "
     << (rti.feedback_phase == cms::FeedbackPhase::kPredictor ? "preparation (advanced step)" : "feedback phase");
+  if (plans.enabled) {
+    d << ", two plans (docs/online.md, \"Two plans\"; the second with beta = " << Fmt(plans.levenberg_marquardt)
+      << (plans.parallel ? ", prepared on a worker thread" : ", prepared after the plan") << ", taken on a lead of "
+      << Fmt(100 * plans.margin) << " % in " << plans.confirmations << " compared cycle"
+      << (plans.confirmations == 1 ? "" : "s in a row") << " or of " << Fmt(100 * plans.immediate_margin)
+      << " % in one)";
+  } else {
+    d << ", one plan";
+  }
   return d.str();
 }
 
@@ -357,9 +367,9 @@ int main(int argc, char** argv) {
           "sentence below is computed by that run.\n\n"
        << "## Setup\n\n"
        << "- Closed loop (`online/closed_loop.h`) of the RTI controller (docs/online.md), t_s = "
-       << Fmt(1e3 * params.sample_time) << " ms, " << DescribeSetup(presets[0], params, setup_cycle[0].rti);
+       << Fmt(1e3 * params.sample_time) << " ms, " << DescribeSetup(presets[0], params, setup_cycle[0].rti, setup_cycle[0].alternative);
     if (setups > 1) {
-      md << "; beside it (columns \"" << presets[1] << "\") " << DescribeSetup(presets[1], setup_params[1], setup_cycle[1].rti);
+      md << "; beside it (columns \"" << presets[1] << "\") " << DescribeSetup(presets[1], setup_params[1], setup_cycle[1].rti, setup_cycle[1].alternative);
     }
     md << "; against the `vibration` plant (docs/estimation_and_plant.md): Table IV's "
        << "transfer functions with pure delays of";
@@ -433,7 +443,9 @@ int main(int argc, char** argv) {
     md << "\n## Speed\n\nThe closed-loop runs of the bundled recording (" << real_steps << " steps each) on "
        << CpuModel() << ", " << std::thread::hardware_concurrency()
        << " hardware threads (std::thread::hardware_concurrency), shared with whatever else ran; the max "
-          "includes preemptions by the scheduler.\n\n"
+          "includes preemptions by the scheduler. With two plans on a worker thread the preparation is the "
+          "plan's, the second plan prepared on the other thread meanwhile (each step waits, untimed, for "
+          "it, so the commands are those of both plans on one thread).\n\n"
        << "| model | preparation median | p99 | max | feedback median | p99 | max | mean QP iterations |\n"
        << "|---|---|---|---|---|---|---|---|\n";
     for (int s = 0; s < setups; ++s) {
