@@ -226,6 +226,7 @@ void ControlCycle<Model>::Restart(const VecX& x_initial, SupervisorState initial
   alternative_restart_pending_ = true;
   samples_since_check_ = 0;
   alternative_lower_count_ = 0;
+  exchanged_ = false;
   kalman_.Reset(x_initial);
   guard_ = MeasurementGuard(options_.guard);
   supervisor_ = Supervisor(options_.supervisor, initial);
@@ -314,7 +315,7 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
   alternative_step_deferred_ = false;
   if (job_step_) {
     // The job's own copies: Step() may keep the next step while a late job still runs.
-    job_x_axes_ = deferred_x_axes_;
+    job_x0_ = deferred_x0_;
     job_x_command_ = deferred_x_command_;
     job_step_preview_.swap(alternative_step_preview_);  // same sizes: no allocation
   }
@@ -355,7 +356,9 @@ void ControlCycle<Model>::RunAlternativeJob() {
   //    state and reference, and its objective of eq. (11).
   job_broken_ = false;
   if (job_step_) {
-    const State x0 = Model::FromAxisState(job_x_axes_, alternative_.working_states()[0]);
+    // The plan's x0, its vibration state (AM) included: the robot vibrates as the commands it was sent
+    // make it, not as the second plan's own motion would.
+    const State& x0 = job_x0_;
     alternative_.SetCommandState(job_x_command_);
     if (alternative_.InputsAreFinite(x0, job_step_preview_)) {
       alternative_.Feedback(x0, job_step_preview_);
@@ -410,6 +413,8 @@ void ControlCycle<Model>::CompareAlternative(double j_plan) {
   alternative_lower_count_ = lower ? alternative_lower_count_ + 1 : 0;
   const bool far_lower = lower && j_alternative < (1.0 - a.immediate_margin) * j_plan;
   if (usable && (plan_refused || far_lower || alternative_lower_count_ >= a.confirmations)) {
+    if (!exchanged_) exchanged_vibration_ = controller_.working_states()[0];
+    exchanged_ = true;
     controller_.SwapPlanWith(alternative_);
     ++alternative_swaps_;
     alternative_lower_count_ = 0;
@@ -459,8 +464,11 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
   note(supervisor_.OnMeasurement(out.verdict == MeasurementVerdict::kAccepted, in.time));
   note(supervisor_.OnReferenceAge(in.reference_age_s, in.time));
 
-  // 3. The estimate; the vibration state (AM) is the controller's own prediction.
-  const State x0 = Model::FromAxisState(kalman_.state(), controller_.working_states()[0]);
+  // 3. The estimate; the vibration state (AM) is the controller's own prediction, after an exchange in
+  //    this cycle that of the plan the commands came from.
+  const State x0 =
+      Model::FromAxisState(kalman_.state(), exchanged_ ? exchanged_vibration_ : controller_.working_states()[0]);
+  exchanged_ = false;
   const std::vector<VecY>* preview = &rest_preview_;
   if (supervisor_.state() == SupervisorState::kCueing && in.preview != nullptr) preview = in.preview;
   if (RunsController(supervisor_.state()) && !controller_.InputsAreFinite(x0, *preview)) {
@@ -477,7 +485,7 @@ CycleOutput ControlCycle<Model>::Step(const CycleInput& in) {
       if (static_cast<int>(preview->size()) > params_.horizon) {
         // The second plan's step from the same estimate and commanded state as this feedback: taken
         // at the start of its next preparation (on the worker, with `parallel`).
-        deferred_x_axes_ = kalman_.state();
+        deferred_x0_ = x0;
         deferred_x_command_ = x_command_before;
         std::copy(preview->begin(), preview->begin() + params_.horizon + 1, alternative_step_preview_.begin());
         alternative_step_deferred_ = true;
@@ -541,6 +549,7 @@ bool ControlCycle<Model>::Reset(double time) {
   alternative_prepared_ = false;
   alternative_late_in_flight_ = alternative_step_deferred_ = alternative_compare_pending_ = false;
   alternative_restart_pending_ = true;
+  exchanged_ = false;
   return true;
 }
 

@@ -37,7 +37,8 @@ namespace cms {
 // (axes 4-6) one way or the mirror way, and the RTI plan follows the way it started on, which its horizon
 // may misjudge. With `enabled`, a second RTI plan is kept, started on the plan's mirror way (axes 4 and 6
 // reflected about their present positions), prepared every cycle for the same predicted state and
-// reference; when its objective of eq. (11) is lower than the plan's by more than `margin` (a fraction)
+// reference and stepped from the plan's x0 (with AM the plan's vibration state, the one the commands sent
+// make: the vibration is not measured, and after an exchange the next step's x0 keeps it); when its objective of eq. (11) is lower than the plan's by more than `margin` (a fraction)
 // the two are exchanged, and the next command comes from it; they are also exchanged whenever the plan's
 // prepared QP was refused and the second plan's accepted, so that a refused QP reaches the supervisor
 // (and its fault stop after supervisor.max_consecutive_qp_failures) only when no accepted plan stands
@@ -68,7 +69,7 @@ struct AlternativePlanOptions {
   // and by `margin`, is taken at once. Right after a start on the mirror way the second plan's
   // objective falls fast and can dip a few per cent below the plan's for some cycles before it settles
   // above it (docs/gap.md, "The exchange's confirmations").
-  int confirmations = 10;
+  int confirmations = 1;
   double immediate_margin = 0.2;
   int check_interval = 21;
   double distinct_wrist = 0.2;
@@ -230,12 +231,12 @@ class ControlCycle {
   bool alternative_retry_ = false;            // parallel: a late job ran on at the preparation's start
   double pending_j_plan_ = 0.0;               // the plan's objective for that comparison
   bool alternative_step_deferred_ = false;   // Step() kept its step for the next preparation:
-  VecX deferred_x_axes_ = VecX::Zero();      // the estimate,
+  State deferred_x0_ = State::Zero();        // the plan's x0: the estimate and the vibration state (AM),
   VecX deferred_x_command_ = VecX::Zero();   // the commanded state before the feedback,
   std::vector<VecY> alternative_step_preview_;  // the reference
   // The job's inputs (set by BeginAlternative, read by RunAlternativeJob) and outputs.
   bool job_step_ = false;
-  VecX job_x_axes_ = VecX::Zero();      // the step's estimate, commanded state and reference
+  State job_x0_ = State::Zero();        // the step's x0, commanded state and reference
   VecX job_x_command_ = VecX::Zero();
   std::vector<VecY> job_step_preview_;
   bool job_restart_ = false;
@@ -247,6 +248,10 @@ class ControlCycle {
   long alternative_restarts_ = 0;
   long alternative_late_ = 0;
   long alternative_waits_ = 0;
+  // AM: the vibration state the robot has, the plan's node 0 before an exchange in this cycle; x0 takes
+  // it in the step after the exchange (the plan taken in predicted its own motion's vibration).
+  bool exchanged_ = false;
+  State exchanged_vibration_ = State::Zero();
   int alternative_lower_count_ = 0;  // compared cycles in a row with the second plan lower by the margin
   VecX alternative_x0_ = VecX::Zero();    // the job's copies of the predicted state
   std::vector<VecY> alternative_preview_;  // and of the reference (the caller's may change meanwhile)

@@ -31,13 +31,12 @@ std::string PresetConfigText(const std::string& name) {
                                 "alternative_plan.enabled = 1\n"
                                 "alternative_plan.parallel = 1\n"
                                 "alternative_plan.levenberg_marquardt = 0.01\n";
-  if (name == "default") {
+  if (name == "default" || name == "two_plans") {
     // The built-in values (core/parameters.h, online/control_cycle.h, online/rti_controller.h), written
-    // out: two plans; a second plan lower by less than the immediate margin is taken after ten compared
-    // cycles in a row (docs/gap.md, "The exchange's confirmations").
-    return two_plans + "alternative_plan.confirmations = 10\n";
+    // out: two plans, the exchange at the first compared cycle with a lead of the margin (docs/gap.md,
+    // "The exchange's confirmations"); two_plans is the name the gap study measured them under.
+    return two_plans + "alternative_plan.confirmations = 1\n";
   }
-  if (name == "two_plans") return two_plans + "alternative_plan.confirmations = 1\n";
   // One plan; the second plan's keys at the values two plans were measured with on one plan's grids
   // (docs/gap.md, "Two plans": on one thread, the exchange at the first lower cycle), so that
   // `alternative_plan.enabled = 1` over these presets is that setup.

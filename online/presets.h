@@ -1,12 +1,11 @@
 // Named setups of the online controller (docs/online.md, "Presets"), applied before a user's config
 // file (whose keys then override them):
-//   default    the built-in values: two plans (docs/online.md, "Two plans") on a graded grid of N = 156 stages (48 x 12 ms,
-//              48 x 48 ms, 60 x 96 ms: 8.64 s), beta = 0.3 (0.01 for the second plan), no tightening
-//              (alpha = 0), the QP in the preparation (advanced step, docs/online.md "Advanced-step
-//              feedback"), the second plan prepared on a worker thread (the second core) and taken on a
-//              lead below the immediate margin after ten compared cycles in a row; chosen from the gap
-//              study (docs/gap.md);
-//   two_plans  the same with the exchange at the first compared cycle with a lead;
+//   default    the built-in values: two plans (docs/online.md, "Two plans") on a graded grid of N = 156
+//              stages (48 x 12 ms, 48 x 48 ms, 60 x 96 ms: 8.64 s), beta = 0.3 (0.01 for the second plan),
+//              no tightening (alpha = 0), the QP in the preparation (advanced step, docs/online.md
+//              "Advanced-step feedback"), the second plan prepared on a worker thread (the second core);
+//              chosen from the gap study (docs/gap.md);
+//   two_plans  the same keys (the name the gap study measured them under);
 //   one_plan48 one plan on 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (N = 116, 4.8 s), for
 //              a machine without a free second core;
 //   one_plan   16 x 12 ms, 56 x 48 ms, 20 x 96 ms (N = 92, 4.8 s), one plan: the setup the levers of

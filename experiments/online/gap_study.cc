@@ -153,13 +153,13 @@ std::vector<Variant> Variants() {
       {"one_plan_sqp2", "one_plan", "rti.max_sqp_iterations = 2\n", "one plan, two Gauss-Newton iterations when they fit"},
       {"one_plan48", "one_plan48", "", "one plan: 48 x 12 ms, 48 x 48 ms, 20 x 96 ms (4.8 s), beta = 0.3, alpha = 0"},
       {"default", "default", "",
-       "the default: two plans on 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), ten confirmations, here on one thread"},
+       "the default: two plans on 48 x 12 ms, 48 x 48 ms, 60 x 96 ms (8.64 s), here on one thread"},
       {"default_live", "default", "alternative_plan.parallel = 1\n",
        "the default as the live runtime runs it: the second plan on the worker thread, a cycle every t_s "
        "(its run depends on the machine's load)",
        true},
       {"two_plans", "two_plans", "",
-       "the default's two plans with the exchange at the first lower cycle, here on one thread"},
+       "the default's keys (two_plans is the name the study measured them under), here on one thread"},
       {"two_plans_live", "two_plans", "alternative_plan.parallel = 1\n",
        "two_plans as the live runtime runs it: the second plan on the worker thread, a cycle every t_s "
        "(its run depends on the machine's load)",

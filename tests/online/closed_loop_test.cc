@@ -248,9 +248,9 @@ TEST(ClosedLoop, ApplyPresetSetsTheOptionsTheRunUses) {
   EXPECT_DOUBLE_EQ(p.levenberg_marquardt, 0.3);
   EXPECT_TRUE(options.cycle.alternative.enabled);
   EXPECT_TRUE(options.cycle.alternative.parallel);
-  EXPECT_EQ(options.cycle.alternative.confirmations, 10);
+  EXPECT_EQ(options.cycle.alternative.confirmations, 1);
   EXPECT_DOUBLE_EQ(options.cycle.alternative.levenberg_marquardt, 0.01);
-  ApplyPreset("two_plans", &p, &options);  // the default's plans, the exchange at the first lower cycle
+  ApplyPreset("two_plans", &p, &options);  // the default's keys
   EXPECT_EQ(p.horizon, 156);
   EXPECT_TRUE(options.cycle.alternative.enabled);
   EXPECT_TRUE(options.cycle.alternative.parallel);

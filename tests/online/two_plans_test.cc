@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -39,10 +40,9 @@ constexpr double kNeverLateWait = 10.0;  // [s]
 // A lead of the second plan (relative) that some exchanges on the wrist cue of StepOnAWristCue reach
 // and others do not (the two plans there stay within about 1 % of each other).
 constexpr double kImmediateLead = 0.003;
-// Two plans' tracking error against one plan's: on the worse way at least this ratio, on the same way
-// at most the other.
-constexpr double kWorseWayRatio = 1.05;
-constexpr double kSameWayRatio = 1.01;
+// Two plans' tracking error against one plan's, relative: on the same way within this, on another way
+// beyond it.
+constexpr double kSameWayTolerance = 0.01;
 
 // A plan of the plain model: seeded random inputs at 20 % of u_max from x_neut, simulated stage by stage.
 void RandomPlan(const CmsParameters& p, unsigned seed, std::vector<VecX>* x, std::vector<VecU>* u) {
@@ -458,13 +458,14 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
             two_run.numeric_attributes.at("alternative_mean_qp_iterations"));
 }
 
-// The study's lateral doublet of 4 m/s^2, 1 s, AM on the vibrating plant, on --preset=two_plans's
-// grid: a few cycles after its first start on the mirror way the second plan's objective dips 2-6 %
-// below the plan's for nine cycles, and never again by the margin. Exchanged at the first of them (one
-// confirmation, the default), two plans turn the wrist the worse way and track about 11 % worse than
-// one plan on the same grid (the plant's IMU aligned by its delays, as cms_gap_study measures; docs/gap.md,
-// "The exchange's confirmations"); with ten confirmations they keep the plan's way, and their motion is
-// one plan's.
+// The study's lateral doublet of 4 m/s^2, 1 s, AM on the vibrating plant, on the default's grid: a few
+// cycles after its first start on the mirror way the second plan's objective dips 2-6 % below the plan's
+// for nine cycles, and never again by the margin. With one confirmation the plans are exchanged there
+// and the robot turns the wrist the other way (tracking 0.01555 against one plan's 0.01682, the plant's
+// IMU aligned by its delays, as cms_gap_study measures); with ten the lead is not taken and the motion is
+// one plan's (docs/gap.md, "The exchange's confirmations"). Before x0's vibration state followed the
+// robot after an exchange (AfterAnExchangeTheVibrationStateIsTheRobots) the exchanged run tracked 11 %
+// worse than one plan.
 TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
   CmsParameters p = DefaultParameters();
   p.coarse_stages = 60;
@@ -489,12 +490,53 @@ TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
   const double confirmed = felt(true, confirmations, &confirmed_summary);
   std::printf("tracking error: one plan %.5g, two plans exchanged at the first lower cycle %.5g, after %d %.5g\n",
               one, first, confirmations, confirmed);
-  EXPECT_GT(first, kWorseWayRatio * one);
-  EXPECT_LT(confirmed, kSameWayRatio * one);
+  // One confirmation: the exchange is made, the motion another than one plan's.
+  EXPECT_GT(std::abs(first - one), kSameWayTolerance * one);
+  // Ten: not made, one plan's motion.
+  EXPECT_LT(std::abs(confirmed - one), kSameWayTolerance * one);
   for (const ClosedLoopSummary* s : {&one_summary, &first_summary, &confirmed_summary}) {
     EXPECT_LE(s->max_limit_violation, kLimitTolerance);
     EXPECT_EQ(s->rti.fallbacks, 0);
     EXPECT_EQ(s->final_state, SupervisorState::kCueing);
+  }
+}
+
+// The vibration state (AM) is not measured: x0 takes it from the plan, which predicted it from the commands
+// sent. The second plan predicts the vibration of its own motion, which the robot does not make, so after
+// an exchange x0 takes the state of the plan the commands came from, and the second plan steps from the
+// plan's x0. On the battery's f_y pulse of 4 m/s^2, 3 s (AM, the vibrating plant, the default's two plans
+// on one thread) the plans are exchanged in the first second; the controller's own output (its model at
+// the plant's state with its vibration state) stays the plant's IMU, aligned by the plant's delays, to the
+// level of runs without an exchange (RMS 0.0009 m/s^2 on f_y here; 0.0005-0.001 on the study's runs
+// without one). With x0's vibration state from the plan taken, f_y differed by 0.025 RMS (0.078 over the
+// first 0.5 s, decaying over 5 s with the arm's mode) and the lane change at 60 km/h tracked 4 % worse
+// (docs/gap.md, "One plan on every reference").
+TEST(TwoPlans, AfterAnExchangeTheVibrationStateIsTheRobots) {
+  constexpr double kModelMismatchBound = 0.003;  // [m/s^2], RMS of IMU - model output, each f channel
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = BatterySignal("f_y_pulse_A4_D3.h5", p.sample_time);
+  ASSERT_GT(reference.size(), 0);
+  ClosedLoopOptions options;  // the default's two plans
+  ASSERT_TRUE(options.cycle.alternative.enabled);
+  options.cycle.alternative.parallel = false;  // the same commands, independent of the load
+  options.model = ControllerModel::kAm;
+  options.plant.kind = PlantKind::kVibration;
+  options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
+  ClosedLoopSummary summary;
+  const Trajectory run = RunClosedLoop(p, reference, options, &summary);
+  EXPECT_LE(summary.max_limit_violation, kLimitTolerance);
+  EXPECT_EQ(summary.rti.fallbacks, 0);
+  ASSERT_GE(run.numeric_attributes.at("alternative_swaps"), 1.0) << "the case is exercised: an exchange";
+  const PlantSimulator plant(p, options.plant, p.x_neutral());
+  const std::array<int, kNy>& delay = plant.delay_samples();
+  const int d_max = *std::max_element(delay.begin(), delay.end());
+  const Eigen::Index n = run.time.size() - d_max;
+  ASSERT_GT(n, 0);
+  for (int c = 0; c < 3; ++c) {
+    const Eigen::VectorXd difference = run.y_measured.col(c).segment(delay[c], n) - run.y_model.col(c).head(n);
+    const double rms = std::sqrt(difference.squaredNorm() / static_cast<double>(n));
+    std::printf("f channel %d: IMU - model output RMS %.5f\n", c, rms);
+    EXPECT_LE(rms, kModelMismatchBound) << "channel " << c;
   }
 }
 
