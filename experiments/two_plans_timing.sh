@@ -2,8 +2,8 @@
 # Step times of two plans and one plan (docs/online.md, "Two plans"), on the bundled drive and the lane
 # change at 60 km/h (where the wrist turns, so both plans run): the default (two plans) as the live
 # runtime runs it (the second plan on a worker thread, a cycle every 12 ms on the steady clock,
-# cms_gap_study --live_timing), the same on one thread, --preset=two_plans (the exchange at the first
-# lower cycle) as live, the default started at the checks without waiting for a distinct mirror
+# cms_gap_study --live_timing), the same on one thread, the default started at the checks without
+# waiting for a distinct mirror
 # (alternative_plan.wait_for_distinct_mirror = 0) as live, --preset=one_plan48 (one plan, 4.8 s) and
 # --preset=one_plan; AM on the vibrating plant and SM on the ideal one, one run at a time; then a
 # markdown table of step p50 / p99 / max, feedback p99, the gap, the late second plans, the cycles that
@@ -22,7 +22,6 @@ mkdir -p "$out/refs"
 # say otherwise)
 setups=("default|default|alternative_plan.parallel = 1|--live_timing"
         "default_one_thread|default||"
-        "two_plans|two_plans|alternative_plan.parallel = 1|--live_timing"
         "default_at_checks|default|alternative_plan.parallel = 1;alternative_plan.wait_for_distinct_mirror = 0|--live_timing"
         "one_plan48|one_plan48||"
         "one_plan|one_plan||")

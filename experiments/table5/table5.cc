@@ -164,9 +164,12 @@ std::string DescribeSetup(const std::string& preset, const cms::CmsParameters& p
   if (plans.enabled) {
     d << ", two plans (docs/online.md, \"Two plans\"; the second with beta = " << Fmt(plans.levenberg_marquardt)
       << (plans.parallel ? ", prepared on a worker thread" : ", prepared after the plan") << ", taken on a lead of "
-      << Fmt(100 * plans.margin) << " % in " << plans.confirmations << " compared cycle"
-      << (plans.confirmations == 1 ? "" : "s in a row") << " or of " << Fmt(100 * plans.immediate_margin)
-      << " % in one)";
+      << Fmt(100 * plans.margin) << " %";
+    if (plans.confirmations > 1) {
+      d << " in " << plans.confirmations << " compared cycles in a row or of " << Fmt(100 * plans.immediate_margin)
+        << " % in one";
+    }
+    d << ")";
   } else {
     d << ", one plan";
   }
