@@ -508,9 +508,9 @@ TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
 // on one thread) the plans are exchanged in the first second; the controller's own output (its model at
 // the plant's state with its vibration state) stays the plant's IMU, aligned by the plant's delays, to the
 // level of runs without an exchange (RMS 0.0009 m/s^2 on f_y here; 0.0005-0.001 on the study's runs
-// without one). With x0's vibration state from the plan taken, f_y differed by 0.025 RMS (0.078 over the
-// first 0.5 s, decaying over 5 s with the arm's mode) and the lane change at 60 km/h tracked 4 % worse
-// (docs/gap.md, "One plan on every reference").
+// without one). With x0's vibration state from the plan taken (and the second plan stepped from its own)
+// this run's f_y differed by 0.020 RMS and f_z by 0.014, decaying over 5 s with the arm's mode, and the
+// lane change at 60 km/h tracked 4 % worse (docs/gap.md, "One plan on every reference").
 TEST(TwoPlans, AfterAnExchangeTheVibrationStateIsTheRobots) {
   constexpr double kModelMismatchBound = 0.003;  // [m/s^2], RMS of IMU - model output, each f channel
   const CmsParameters p = DefaultParameters();
