@@ -463,9 +463,9 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
 // for nine cycles, and never again by the margin. With one confirmation the plans are exchanged there
 // and the robot turns the wrist the other way (tracking 0.01555 against one plan's 0.01682, the plant's
 // IMU aligned by its delays, as cms_gap_study measures); with ten the lead is not taken and the motion is
-// one plan's (docs/gap.md, "The exchange's confirmations"). Before x0's vibration state followed the
-// robot after an exchange (AfterAnExchangeTheVibrationStateIsTheRobots) the exchanged run tracked 11 %
-// worse than one plan.
+// one plan's (docs/gap.md, "The exchange's confirmations"). With x0 taking the second plan's own
+// vibration state after the exchange (what AfterAnExchangeTheVibrationStateIsTheRobots rules out) the
+// exchanged run tracked 11 % worse than one plan.
 TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
   CmsParameters p = DefaultParameters();
   p.coarse_stages = 60;
