@@ -76,6 +76,23 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& t, OutputSo
   return sum / count;
 }
 
+double MeanStateInputCost(const CmsParameters& params, const Trajectory& t, const VecX& x_reference,
+                          double t_begin, double t_end) {
+  double sum = 0.0;
+  int count = 0;
+  const VecY y = VecY::Zero();  // y = y_hat: the output term is zero
+  for (Eigen::Index i = 0; i < t.time.size(); ++i) {
+    if (t.time(i) < t_begin || t.time(i) > t_end) continue;
+    VecX x;
+    x.head<kNumAxes>() = t.q.row(i).transpose();
+    x.tail<kNumAxes>() = t.v.row(i).transpose();
+    sum += StageCost(params, y, y, x, x_reference, t.u.row(i).transpose());
+    ++count;
+  }
+  if (count == 0) throw InputError("no trajectory row in the time window");
+  return sum / count;
+}
+
 Trajectory ImuAlignedWithReference(const Trajectory& run, const std::array<int, kNy>& delay) {
   int max_delay = 0;
   for (const int d : delay) {

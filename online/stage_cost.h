@@ -47,6 +47,14 @@ double MeanOutputCost(const CmsParameters& params, const Trajectory& trajectory,
                       double t_begin = -std::numeric_limits<double>::infinity(),
                       double t_end = std::numeric_limits<double>::infinity());
 
+// The state and input part of eq. (12), ||x - x_hat||^2_{W_x} + ||u||^2_{W_u}, averaged like MeanStageCost
+// over the rows in [t_begin, t_end]: with MeanOutputCost over the same rows it is MeanStageCost. Apart,
+// it compares a run's own stage cost with an optimum's when the run's output is its aligned IMU
+// (ImuAlignedWithReference keeps no state). Throws InputError if no row falls in the window.
+double MeanStateInputCost(const CmsParameters& params, const Trajectory& trajectory, const VecX& x_reference,
+                          double t_begin = -std::numeric_limits<double>::infinity(),
+                          double t_end = std::numeric_limits<double>::infinity());
+
 // The run's IMU aligned with the reference: channel c of row i is the IMU (/y_measured) at row i + d_c,
 // d_c the plant's pure delay of that channel in samples (PlantSimulator::delay_samples(); docs/model.md,
 // "Vibration model": 8, 6, 6 for f and 6 for omega_H at 12 ms, none on the ideal plant), as the paper's

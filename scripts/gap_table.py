@@ -2,12 +2,13 @@
 """Markdown table of cms_gap_study results: one row per reference and controller/plant pair, one gap column
 per (file, variant), and a last line counting the rows within --bound.
 
-    /usr/bin/python3 scripts/gap_table.py [--bound=1.10] [--summary] A.csv [B.csv ...]
+    /usr/bin/python3 scripts/gap_table.py [--bound=1.10] [--summary] [--gap=stage_cost_gap] A.csv [B.csv ...]
 
 Each file's label is its name without .csv; with several variants in a file, LABEL:VARIANT. --summary
 prints instead one row per column: the rows within 1.05, 1.10 and 1.20, the worst gap, the geometric
 mean, the largest step p99, the largest command chatter (column command_chatter, where the files have
-it) and the horizon.
+it) and the horizon. --gap=stage_cost_gap counts the whole stage cost of eq. (12) (tracking, state and
+input) against the optimum's instead of the tracking part (docs/gap.md, "Tracking and washout").
 """
 import math
 import argparse
@@ -20,6 +21,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--bound", type=float, default=1.10, help="gap bound counted in the last line")
     parser.add_argument("--summary", action="store_true", help="one row per column instead of per reference")
+    parser.add_argument("--gap", default="gap", choices=["gap", "stage_cost_gap"],
+                        help="the column compared: the tracking part (gap) or the whole stage cost")
     parser.add_argument("files", nargs="+", help="cms_gap_study CSV files")
     args = parser.parse_args()
     columns, rows, order, p99, horizon, chatter = [], {}, [], {}, {}, {}
@@ -32,6 +35,8 @@ def main():
             sys.exit(f"gap_table.py: {path}: {e.strerror}")
         if records and "gap" not in records[0]:
             sys.exit(f"gap_table.py: {path}: no 'gap' column (not a cms_gap_study file)")
+        if records and args.gap not in records[0]:
+            sys.exit(f"gap_table.py: {path}: no '{args.gap}' column (written by an older cms_gap_study)")
         variants = sorted({r["variant"] for r in records})
         for r in records:
             column = label if len(variants) == 1 else f"{label}:{r['variant']}"
@@ -41,7 +46,7 @@ def main():
             if key not in rows:
                 rows[key] = {}
                 order.append(key)
-            rows[key][column] = float(r["gap"])
+            rows[key][column] = float(r[args.gap])
             p99[column] = max(p99.get(column, 0.0), float(r["step_p99_ms"]))
             horizon[column] = r["horizon_s"]
             if r.get("command_chatter"):

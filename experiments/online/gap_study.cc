@@ -83,6 +83,7 @@ namespace {
 struct Row {
   std::string variant;
   double online;
+  double online_stage_cost;  // online + the run's state and input part of eq. (12)
   TimingStats step, feedback, preparation;
   double mean_iterations;
   long fallbacks;
@@ -218,14 +219,19 @@ std::string RunFingerprint(const Trajectory& run) {
   return hex;
 }
 
-// The felt tracking cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model,
-// over the samples up to t_end. The optimum is of the reference with its last sample held for
+// The felt cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model, over the
+// samples up to t_end: the tracking part of eq. (12) and the whole mean stage cost (tracking, state and
+// input; MeanStageCost with x_hat = x_neut). The optimum is of the reference with its last sample held for
 // --end_hold seconds: the closed loop's controller assumes that the last sample continues (it holds it in
 // its preview), and an optimum that knows the signal stops would give up the last seconds' sustained cues
 // for a cheaper end, which no controller without that knowledge could do.
-double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
-                       double t_end, bool* converged,
-                       const std::vector<std::pair<const Trajectory*, std::string>>& restarts = {}) {
+struct OptimumCost {
+  double tracking = 0.0;
+  double stage_cost = 0.0;
+};
+OptimumCost OptimumCosts(const CmsParameters& p, const Reference& ref, OfflineModel model, int steps,
+                         double t_end, bool* converged,
+                         const std::vector<std::pair<const Trajectory*, std::string>>& restarts = {}) {
   const Recording held = HoldLastSample(ref.recording, FLAGS_end_hold);
   char hold_tag[32] = "";
   if (FLAGS_end_hold > 0.0) std::snprintf(hold_tag, sizeof(hold_tag), "_hold%g", FLAGS_end_hold);
@@ -283,7 +289,9 @@ double OptimumTracking(const CmsParameters& p, const Reference& ref, OfflineMode
   Eigen::MatrixXd y_reference_at_ts(held.size(), kNy);
   y_reference_at_ts << held.specific_force, held.angular_velocity;
   const Trajectory at_ts = SamplePlanAtSampleTime(p, plan, y_reference_at_ts);
-  return MeanOutputCost(p, at_ts, OutputSource::kModel, -std::numeric_limits<double>::infinity(), t_end);
+  constexpr double kAll = -std::numeric_limits<double>::infinity();
+  return {MeanOutputCost(p, at_ts, OutputSource::kModel, kAll, t_end),
+          MeanStageCost(p, at_ts, p.x_neutral(), OutputSource::kModel, kAll, t_end)};
 }
 
 int Run() {
@@ -353,13 +361,14 @@ int Run() {
   if (!csv) throw InputError(FLAGS_out + ": cannot write");
   csv << "variant,reference,model,plant,online_tracking,best_tracking,gap,best48_tracking,gap48,"
          "step_p50_ms,step_p99_ms,step_max_ms,feedback_p99_ms,preparation_p99_ms,mean_qp_iterations,"
-         "fallbacks,max_limit_violation,horizon_s,stages,command_chatter\n";
+         "fallbacks,max_limit_violation,horizon_s,stages,command_chatter,online_stage_cost,best_stage_cost,"
+         "stage_cost_gap\n";
   cli::Progress progress("cms_gap_study");
   bool all_good = true;
   for (const Reference& ref : references) {
     for (const auto& [model, plant] : pairs) {
       const OfflineModel yardstick_model = plant == PlantKind::kIdeal ? OfflineModel::kSm : OfflineModel::kAm;
-      double best = 0.0, best48 = 0.0;
+      OptimumCost best, best48;
       bool have_best = false;
       std::vector<Trajectory> restart_runs;  // the runs the yardstick's further starts come from
       restart_runs.reserve(restart_count);
@@ -407,12 +416,18 @@ int Run() {
           std::vector<std::pair<const Trajectory*, std::string>> restarts;
           for (std::size_t i = 0; i < restart_runs.size(); ++i) restarts.emplace_back(&restart_runs[i], variants[i].name);
           bool converged = true;
-          best = OptimumTracking(base, ref, yardstick_model, 1, t_end, &converged, restarts);
-          best48 = OptimumTracking(base, ref, yardstick_model, 4, t_end, &converged);
+          best = OptimumCosts(base, ref, yardstick_model, 1, t_end, &converged, restarts);
+          best48 = OptimumCosts(base, ref, yardstick_model, 4, t_end, &converged);
           all_good = all_good && converged;
           have_best = true;
         }
         const double online = MeanOutputCost(p, felt, OutputSource::kMeasured);
+        // The whole stage cost of the run, with the yardstick's weights: its felt tracking and its own
+        // state and input part over the same samples. A gap well above this one is a way of moving that
+        // eq. (12) ranks close to the optimum's while it tracks worse (docs/gap.md, "Tracking and washout").
+        const double online_stage_cost =
+            MeanOutputCost(base, felt, OutputSource::kMeasured) +
+            MeanStateInputCost(base, run, base.x_neutral(), -std::numeric_limits<double>::infinity(), t_end);
         std::vector<double> step(s.preparation_time_s.size());
         for (std::size_t i = 0; i < step.size(); ++i) step[i] = s.preparation_time_s[i] + s.feedback_time_s[i];
         const TimingStats st = ComputeTimingStats(step);
@@ -420,17 +435,19 @@ int Run() {
         const TimingStats pr = ComputeTimingStats(s.preparation_time_s);
         const double mean_iterations =
             s.rti.steps > 0 ? static_cast<double>(s.rti.qp_iteration_total) / s.rti.steps : 0.0;
-        pending.push_back({v.name, online, st, fb, pr, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
+        pending.push_back({v.name, online, online_stage_cost, st, fb, pr, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
                            p.horizon_time(), p.horizon, CommandChatter(run)});
         if (have_best) {
           for (const Row& r : pending) {
             char line[1024];
             std::snprintf(line, sizeof(line),
-                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d,%.4g\n",
-                          r.variant.c_str(), ref.name.c_str(), ToString(model), ToString(plant), r.online, best,
-                          r.online / best, best48, r.online / best48, 1e3 * r.step.median, 1e3 * r.step.p99,
+                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d,%.4g,%.6g,"
+                          "%.6g,%.4f\n",
+                          r.variant.c_str(), ref.name.c_str(), ToString(model), ToString(plant), r.online, best.tracking,
+                          r.online / best.tracking, best48.tracking, r.online / best48.tracking, 1e3 * r.step.median, 1e3 * r.step.p99,
                           1e3 * r.step.max, 1e3 * r.feedback.p99, 1e3 * r.preparation.p99, r.mean_iterations,
-                          r.fallbacks, r.max_limit_violation, r.horizon_s, r.stages, r.chatter);
+                          r.fallbacks, r.max_limit_violation, r.horizon_s, r.stages, r.chatter,
+                          r.online_stage_cost, best.stage_cost, r.online_stage_cost / best.stage_cost);
             csv << line << std::flush;
             std::printf("%s", line);
           }

@@ -114,6 +114,16 @@ TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondO
     EXPECT_GE(chatter, 0.0);
     EXPECT_LT(chatter, 0.02) << row.at("variant");
   }
+  // The whole stage cost of eq. (12): the tracking part plus a state and input part that is positive
+  // for a robot that moves, the same yardstick for both rows, and the ratio of the two.
+  for (const auto& row : rows) {
+    const double online = std::stod(row.at("online_stage_cost"));
+    const double best = std::stod(row.at("best_stage_cost"));
+    EXPECT_GT(online, std::stod(row.at("online_tracking"))) << row.at("variant");
+    EXPECT_GT(best, std::stod(row.at("best_tracking"))) << row.at("variant");
+    EXPECT_NEAR(std::stod(row.at("stage_cost_gap")), online / best, 1e-4) << row.at("variant");
+  }
+  EXPECT_EQ(by_variant["custom"].at("best_stage_cost"), by_variant["default"].at("best_stage_cost"));
   EXPECT_EQ(RestartsFrom("custom"), 1) << out;
   EXPECT_NE(out.find("objective"), std::string::npos) << out;
 }

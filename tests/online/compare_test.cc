@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/parameters.h"
@@ -107,6 +108,25 @@ TEST(MeanStageCost, AveragesOverRowsAndWindow) {
   const Trajectory fine = MakeTrajectory(13, 0.003, error);
   const Trajectory coarse = MakeTrajectory(4, 0.012, error);
   EXPECT_NEAR(MeanStageCost(p, fine, p.x_neutral()), MeanStageCost(p, coarse, p.x_neutral()), kExact);
+}
+
+// The state and input part and the output part add up to the stage cost, row by row and over a window.
+TEST(MeanStateInputCost, WithMeanOutputCostIsMeanStageCost) {
+  const CmsParameters p = HandWeights();
+  VecY error = VecY::Zero();
+  error(2) = 0.25;
+  Trajectory t = MakeTrajectory(5, 0.012, error);
+  t.q(1, 0) += 2.0;  // (0.5 * 2)^2 = 1
+  t.v(2, 3) = 1.0;   // (2 * 1)^2 = 4
+  t.u(4, 2) = 10.0;  // (0.1 * 10)^2 = 1
+  EXPECT_NEAR(MeanStateInputCost(p, t, p.x_neutral()), (1.0 + 4.0 + 1.0) / 5.0, kExact);
+  EXPECT_NEAR(MeanStateInputCost(p, t, p.x_neutral(), 0.012, 0.024), (1.0 + 4.0) / 2.0, kExact);
+  for (const auto& [begin, end] : {std::pair{-1.0, 1.0}, std::pair{0.024, 0.048}}) {
+    EXPECT_NEAR(MeanOutputCost(p, t, OutputSource::kModel, begin, end) +
+                    MeanStateInputCost(p, t, p.x_neutral(), begin, end),
+                MeanStageCost(p, t, p.x_neutral(), OutputSource::kModel, begin, end), kExact);
+  }
+  EXPECT_THROW(MeanStateInputCost(p, t, p.x_neutral(), 1.0, 2.0), InputError);
 }
 
 // An IMU that lags the reference by each channel's delay is aligned to it exactly: row i of channel c

@@ -296,6 +296,30 @@ TEST(GapTable, SummaryCountsTheGapsAndTakesTheLargestChatter) {
   fs::remove_all(dir);
 }
 
+// --gap=stage_cost_gap counts that column instead of the tracking gap, and refuses a file without it.
+TEST(GapTable, StageCostGapCountsTheWholeStageCost) {
+  const std::string dir = ScratchDir("gap_table_stage_cost");
+  {
+    std::ofstream a(dir + "/a.csv");
+    a << "variant,reference,model,plant,gap,step_p99_ms,horizon_s,stage_cost_gap\n"
+      << "default,r1,SM,ideal,1.60,2.0,8.640,1.02\n"
+      << "default,r2,SM,ideal,1.04,2.5,8.640,1.15\n";
+    std::ofstream b(dir + "/b.csv");
+    b << "variant,reference,model,plant,gap,step_p99_ms,horizon_s\n"
+      << "default,r1,SM,ideal,1.15,1.0,4.800\n";
+  }
+  const std::string script = std::string("'") + CMS_GAP_TABLE_SCRIPT + "' ";
+  CommandResult r = testing::RunProgram(kPython, script + "--gap=stage_cost_gap '" + dir + "/a.csv'");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("| r1 | SM ideal | 1.020 |"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("| r2 | SM ideal | 1.150 |"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("| within 1.1 | | 1 of 2 |"), std::string::npos) << r.output;
+  r = testing::RunProgram(kPython, script + "--gap=stage_cost_gap '" + dir + "/b.csv'");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("no 'stage_cost_gap' column"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
 TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) {
   const std::string dir = ScratchDir("table5_beside");
   const std::string md = dir + "/page.md";
