@@ -20,7 +20,10 @@
 // ..._from_<variant>_<fingerprint of the run>.h5: a solution of the same offline problem, whatever run it
 // started from, solved again when the run changes; docs/gap.md, "Local optima"). --runs_dir
 // keeps every run. Exit codes (io/cli.h): 0 written, 1 an optimum did not converge or a run left the
-// limits or fell back, 2 bad input.
+// limits or fell back, 2 bad input. --problem="KEYS" changes the problem itself (weights, limits) for the
+// variants and the yardstick alike, e.g. the washout weights (docs/gap.md, "Tracking and washout").
+// Besides the tracking gap each row has the whole stage cost of eq. (12) of the run and of the optimum.
+
 #include <gflags/gflags.h>
 #include <sys/stat.h>
 
@@ -72,6 +75,10 @@ DEFINE_bool(live_timing, false,
             "every variant's cycles a t_s apart on the steady clock, as live (ClosedLoopOptions::cycle_period_s); "
             "the variants named _live have it anyway");
 DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, two_plans, one_plan48, one_plan or paper)");
+DEFINE_string(problem, "",
+              "core config keys separated by ';' (weights, limits, q_neutral) over the built-in values, for the "
+              "problem of every variant and of the yardstick alike; the optima are cached under a fingerprint "
+              "of these keys (docs/gap.md, \"Tracking and washout\")");
 DEFINE_double(end_hold, 10.0,
               "seconds of the reference's last sample held after its end for the offline optima (compared "
               "over the original samples; 0: the recording as it is; docs/gap.md, \"The recording's end\")");
@@ -203,20 +210,35 @@ Reference LoadReference(const std::string& spec, double sample_time) {
   return r;
 }
 
-// A fingerprint of a closed-loop run (64-bit FNV-1a over the bytes of its q, v and u), 16 hex digits: a
+// 64-bit FNV-1a over `size` bytes, continuing from `hash`.
+std::uint64_t Fnv1a(const unsigned char* bytes, std::size_t size, std::uint64_t hash = 14695981039346656037ull) {
+  for (std::size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+  return hash;
+}
+
+std::string Hex16(std::uint64_t hash) {
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(hash));
+  return hex;
+}
+
+// A fingerprint of a closed-loop run (FNV-1a over the bytes of its q, v and u), 16 hex digits: a
 // restart's optimum is cached per run, so that a variant whose run changed (a new default, other keys
 // under the name custom) is solved again rather than given an optimum started from another run.
 std::string RunFingerprint(const Trajectory& run) {
   std::uint64_t hash = 14695981039346656037ull;
   for (const Eigen::MatrixXd* m : {&run.q, &run.v, &run.u}) {
-    const auto* bytes = reinterpret_cast<const unsigned char*>(m->data());
-    for (std::size_t i = 0; i < sizeof(double) * static_cast<std::size_t>(m->size()); ++i) {
-      hash = (hash ^ bytes[i]) * 1099511628211ull;
-    }
+    hash = Fnv1a(reinterpret_cast<const unsigned char*>(m->data()),
+                 sizeof(double) * static_cast<std::size_t>(m->size()), hash);
   }
-  char hex[17];
-  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(hash));
-  return hex;
+  return Hex16(hash);
+}
+
+// The tag of --problem's keys in the optima's file names: "" for the built-in problem, else
+// "_problem<16 hex digits of FNV-1a over the keys' text>".
+std::string ProblemTag() {
+  if (FLAGS_problem.empty()) return "";
+  return "_problem" + Hex16(Fnv1a(reinterpret_cast<const unsigned char*>(FLAGS_problem.data()), FLAGS_problem.size()));
 }
 
 // The felt cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model, over the
@@ -236,7 +258,7 @@ OptimumCost OptimumCosts(const CmsParameters& p, const Reference& ref, OfflineMo
   char hold_tag[32] = "";
   if (FLAGS_end_hold > 0.0) std::snprintf(hold_tag, sizeof(hold_tag), "_hold%g", FLAGS_end_hold);
   const std::string path = FLAGS_yardstick_dir + "/" + ref.name + "_" + (model == OfflineModel::kAm ? "am" : "sm") +
-                           "_m" + std::to_string(steps) + hold_tag + ".h5";
+                           "_m" + std::to_string(steps) + hold_tag + ProblemTag() + ".h5";
   // The optimum on the grid of `steps`, from cms_offline's own start or from `warm`.
   const auto solve = [&](const OfflineSolution* warm) {
     OfflineOptions o;
@@ -353,7 +375,13 @@ int Run() {
     std::filesystem::create_directories(dir, error);  // with its parents
     if (error) throw InputError(dir + ": cannot create the folder (" + error.message() + ")");
   }
-  const CmsParameters base = DefaultParameters();
+  // The problem of every variant and of the yardstick: the built-in values, with --problem's keys.
+  CmsParameters base = DefaultParameters();
+  if (!FLAGS_problem.empty()) {
+    ConfigFile keys = ConfigFile::Parse(FLAGS_problem, "--problem");
+    ApplyConfig(keys, &base);
+    keys.CheckAllUsed();  // core keys only: a controller's key belongs to a variant
+  }
   std::vector<Reference> references;
   for (const std::string& spec : Split(FLAGS_references)) references.push_back(LoadReference(spec, base.sample_time));
 

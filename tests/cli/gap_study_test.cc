@@ -144,6 +144,36 @@ TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
   EXPECT_NE(bad.find("or is named twice"), std::string::npos) << bad;
 }
 
+// --problem changes the problem of the runs and of the yardstick alike, and the optima of another
+// problem are kept apart (a tag in their names); a controller's key there is bad input that names it.
+TEST_F(GapStudy, AProblemKeyChangesTheYardstickAndIsCachedApart) {
+  const std::string refs = "--references=" + dir_ + "/fz.h5 --variants=default --pairs=sm:ideal --progress=false " +
+                           "--yardstick_dir=" + dir_ + "/yardsticks --out=" + dir_ + "/study.csv ";
+  std::string out;
+  ASSERT_EQ(RunTool("cms_gap_study", refs, &out), 0) << out;
+  const auto built_in = ReadCsv(dir_ + "/study.csv");
+  out.clear();
+  // Ten times the washout weights: the optimum and the controller both stay closer to x_neut and
+  // follow the doublet worse (measured: both tracking costs about 5.4 times the built-in problem's), so
+  // the keys reached both.
+  ASSERT_EQ(RunTool("cms_gap_study", refs + "--problem='w_q = 1.2, 0, 2, 2, 2, 2, 2, 100'", &out), 0) << out;
+  const auto washed_out = ReadCsv(dir_ + "/study.csv");
+  ASSERT_EQ(built_in.size(), 1u);
+  ASSERT_EQ(washed_out.size(), 1u);
+  for (const std::string column : {"best_tracking", "online_tracking"}) {
+    EXPECT_GT(std::stod(washed_out[0].at(column)), 2.0 * std::stod(built_in[0].at(column))) << column << "\n" << out;
+  }
+  int tagged = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir_ + "/yardsticks")) {
+    tagged += entry.path().filename().string().find("_hold10_problem") != std::string::npos;
+  }
+  EXPECT_EQ(tagged, 2) << "the 12 ms and the 48 ms optimum of the other problem";
+  EXPECT_TRUE(std::filesystem::exists(dir_ + "/yardsticks/fz_sm_m1_hold10.h5"));
+  std::string bad;
+  EXPECT_EQ(RunTool("cms_gap_study", refs + "--problem='rti.max_sqp_iterations = 2'", &bad), 2) << bad;
+  EXPECT_NE(bad.find("rti.max_sqp_iterations"), std::string::npos) << bad;
+}
+
 // The optima's and the runs' folders are created with their parents; one that cannot be is bad input
 // that names it, before anything is solved.
 TEST_F(GapStudy, CreatesNestedFoldersAndRefusesOneThatCannotBe) {
