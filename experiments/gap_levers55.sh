@@ -15,6 +15,9 @@
 #                      two plans (docs/online.md, "Two plans") on 4.8 s (one plan's grid), 6.24 s,
 #                      7.20 s and 8.64 s horizons, the second plan on one thread
 #   two_plans86_fine48 two plans on 8.64 s with 48 stages of 12 ms first: --preset=two_plans
+#   wrist_washout      another problem: the washout weights of axes 4 and 6 halved (0.2 -> 0.1) for the
+#                      controller and the yardstick alike (cms_gap_study --problem), one plan and the
+#                      default (docs/gap.md, "The wrist's washout weight")
 # The gaps do not depend on the machine's load; the step times do.
 # Usage: bash experiments/gap_levers55.sh [OUT_DIR [SETUP ...]] (default: every setup; the tables cover
 # every setup whose CSVs are in OUT_DIR)
@@ -31,6 +34,7 @@ battery55=$(battery55_references "$out" "$bin")
 fresh12=$(fresh12_references "$out" "$bin")
 terminal="v_max_terminal = 1.47, 1.18, 0.975, 1.18, 1.3, 1.3, 2.053, 0.01;w_v_terminal = 1, 1, 1, 1, 1, 1, 1, 5000"
 two="alternative_plan.enabled = 1"
+wrist="w_q = 0.12, 0, 0.2, 0.2, 0.1, 0.2, 0.1, 100"
 setups=(
   "fine32|fine_stages = 32;horizon = 104"
   "fine48|fine_stages = 48;horizon = 116"
@@ -62,6 +66,16 @@ for set in 55 fresh; do
     fi
     files+=("$out/${set}_$name.csv")
   done
+  # The other problem: its own optima (cached apart under a tag of the keys), one plan and the default.
+  if [ "$only" = "  " ] || [[ "$only" == *" wrist_washout "* ]]; then
+    if ! "$bin/cms_gap_study" --references="$references" --variants=one_plan,default --problem="$wrist" --pairs=sm:ideal \
+        --yardstick_restart --restart_variant=one_plan --yardstick_dir="$yardsticks" --out="$out/${set}_wrist_washout.csv" \
+        --progress=false > "$out/${set}_wrist_washout.log"; then
+      echo "gap_levers55: wrist_washout on the $set had a fallback, a limit violation or an optimum that did not" \
+           "converge (its rows are in $out/${set}_wrist_washout.csv)" >&2
+    fi
+  fi
+  [ -f "$out/${set}_wrist_washout.csv" ] && files+=("$out/${set}_wrist_washout.csv")
   summary=levers55; [ "$set" = 55 ] || summary=levers_fresh
   /usr/bin/python3 scripts/gap_table.py --summary "${files[@]}" > "$out/$summary.md"
   /usr/bin/python3 scripts/gap_table.py "${files[@]}" > "$out/${summary}_by_reference.md"
