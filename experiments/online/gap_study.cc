@@ -281,6 +281,7 @@ OptimumCost OptimumCosts(const CmsParameters& p, const Reference& ref, OfflineMo
       *converged = false;
     }
     plan = ToTrajectory(s);
+    plan.numeric_attributes["end_hold"] = held.numeric_attributes.at("end_hold");  // as cms_offline's
     WriteTrajectory(plan, path);
     std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s)\n", path.c_str(), s.summary.wall_time);
   }
@@ -300,6 +301,7 @@ OptimumCost OptimumCosts(const CmsParameters& p, const Reference& ref, OfflineMo
           WarmStartFromRun(p, *restart_run, steps, (static_cast<int>(held.size()) - 1) / steps, model);
       const OfflineSolution s = solve(&warm);
       other = ToTrajectory(s);
+      other.numeric_attributes["end_hold"] = held.numeric_attributes.at("end_hold");
       WriteTrajectory(other, restart_path);
       std::fprintf(stderr, "cms_gap_study: wrote %s (%.1f s, %s, objective %.6g against %.6g)\n",
                    restart_path.c_str(), s.summary.wall_time, ToString(s.summary.status).c_str(), s.summary.objective,

@@ -186,6 +186,15 @@ TEST_F(GapStudy, CreatesNestedFoldersAndRefusesOneThatCannotBe) {
       << out;
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/a/b/yardsticks/fz_sm_m1_hold10.h5")) << out;
   EXPECT_TRUE(std::filesystem::exists(dir_ + "/c/d/runs/default_fz_SM_ideal.h5")) << out;
+  // A kept optimum says its hold as cms_offline's does, so cms_compare compares a kept run with it.
+  std::string compared;
+  EXPECT_EQ(RunTool("cms_compare", "--run=" + dir_ + "/c/d/runs/default_fz_SM_ideal.h5 --offline=" + dir_ +
+                                       "/a/b/yardsticks/fz_sm_m1_hold10.h5",
+                    &compared),
+            0)
+      << compared;
+  // 10 s of hold are 833 samples of 12 ms.
+  EXPECT_NE(compared.find("holds its last sample for 9.996 s"), std::string::npos) << compared;
   std::string bad;
   EXPECT_EQ(RunTool("cms_gap_study", refs + "--yardstick_dir=" + dir_ + "/fz.h5/yardsticks --out=" + dir_ +
                                          "/bad.csv",
