@@ -23,7 +23,6 @@
 // limits or fell back, 2 bad input. --problem="KEYS" changes the problem itself (weights, limits) for the
 // variants and the yardstick alike, e.g. the washout weights (docs/gap.md, "Tracking and washout").
 // Besides the tracking gap each row has the whole stage cost of eq. (12) of the run and of the optimum.
-
 #include <gflags/gflags.h>
 #include <sys/stat.h>
 
@@ -238,7 +237,8 @@ std::string RunFingerprint(const Trajectory& run) {
 // "_problem<16 hex digits of FNV-1a over the keys' text>".
 std::string ProblemTag() {
   if (FLAGS_problem.empty()) return "";
-  return "_problem" + Hex16(Fnv1a(reinterpret_cast<const unsigned char*>(FLAGS_problem.data()), FLAGS_problem.size()));
+  const auto* bytes = reinterpret_cast<const unsigned char*>(FLAGS_problem.data());
+  return "_problem" + Hex16(Fnv1a(bytes, FLAGS_problem.size()));
 }
 
 // The felt cost of an offline optimum (cached): its plan sampled at t_s, y_model of its model, over the
@@ -465,17 +465,18 @@ int Run() {
         const TimingStats pr = ComputeTimingStats(s.preparation_time_s);
         const double mean_iterations =
             s.rti.steps > 0 ? static_cast<double>(s.rti.qp_iteration_total) / s.rti.steps : 0.0;
-        pending.push_back({v.name, online, online_stage_cost, st, fb, pr, mean_iterations, s.rti.fallbacks, s.max_limit_violation,
-                           p.horizon_time(), p.horizon, CommandChatter(run)});
+        pending.push_back({v.name, online, online_stage_cost, st, fb, pr, mean_iterations, s.rti.fallbacks,
+                           s.max_limit_violation, p.horizon_time(), p.horizon, CommandChatter(run)});
         if (have_best) {
           for (const Row& r : pending) {
             char line[1024];
             std::snprintf(line, sizeof(line),
-                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d,%.4g,%.6g,"
-                          "%.6g,%.4f\n",
-                          r.variant.c_str(), ref.name.c_str(), ToString(model), ToString(plant), r.online, best.tracking,
-                          r.online / best.tracking, best48.tracking, r.online / best48.tracking, 1e3 * r.step.median, 1e3 * r.step.p99,
-                          1e3 * r.step.max, 1e3 * r.feedback.p99, 1e3 * r.preparation.p99, r.mean_iterations,
+                          "%s,%s,%s,%s,%.6g,%.6g,%.4f,%.6g,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%ld,%.3g,%.3f,%d,%.4g,"
+                          "%.6g,%.6g,%.4f\n",
+                          r.variant.c_str(), ref.name.c_str(), ToString(model), ToString(plant), r.online,
+                          best.tracking, r.online / best.tracking, best48.tracking, r.online / best48.tracking,
+                          1e3 * r.step.median, 1e3 * r.step.p99, 1e3 * r.step.max, 1e3 * r.feedback.p99,
+                          1e3 * r.preparation.p99, r.mean_iterations,
                           r.fallbacks, r.max_limit_violation, r.horizon_s, r.stages, r.chatter,
                           r.online_stage_cost, best.stage_cost, r.online_stage_cost / best.stage_cost);
             csv << line << std::flush;
