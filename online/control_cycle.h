@@ -38,15 +38,15 @@ namespace cms {
 // may misjudge. With `enabled`, a second RTI plan is kept, started on the plan's mirror way (axes 4 and 6
 // reflected about their present positions), prepared every cycle for the same predicted state and
 // reference and stepped from the plan's x0 (with AM the plan's vibration state, the one the commands sent
-// make: the vibration is not measured, and after an exchange the next step's x0 keeps it); when its objective of eq. (11) is lower than the plan's by more than `margin` (a fraction)
-// the two are exchanged, and the next command comes from it; they are also exchanged whenever the plan's
-// prepared QP was refused and the second plan's accepted, so that a refused QP reaches the supervisor
-// (and its fault stop after supervisor.max_consecutive_qp_failures) only when no accepted plan stands
-// in for it. Every `check_interval` samples the second
-// plan is started again on the mirror way if it no longer is another way (axis 4 nowhere on the horizon
-// `distinct_wrist` [rad] from the plan's) or costs more than `useless_ratio` times the plan (with
-// `wait_for_distinct_mirror`, only once the mirror is another way itself). Cueing only,
-// with the advanced step (rti.advanced_step = 1); it doubles the preparation's work.
+// make: the vibration is not measured, and after an exchange the next step's x0 keeps it); when its
+// objective of eq. (11) is lower than the plan's by more than `margin` (a fraction) the two are exchanged,
+// and the next command comes from it; they are also exchanged whenever the plan's prepared QP was
+// refused and the second plan's accepted, so that a refused QP reaches the supervisor (and its fault stop
+// after supervisor.max_consecutive_qp_failures) only when no accepted plan stands in for it. Every
+// `check_interval` samples the second plan is started again on the mirror way if it no longer is another
+// way (axis 4 nowhere on the horizon `distinct_wrist` [rad] from the plan's) or costs more than
+// `useless_ratio` times the plan (with `wait_for_distinct_mirror`, only once the mirror is another way
+// itself). Cueing only, with the advanced step (rti.advanced_step = 1); it doubles the preparation's work.
 // With `parallel` the second plan is prepared on a worker thread (online/plan_worker.h) while the cycle's
 // thread prepares the plan. The preparation waits for it up to `preparation_wait` [s] from its start and
 // compares it there if it is ready; otherwise the comparison is left to the start of the next Step(),

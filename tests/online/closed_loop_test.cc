@@ -76,6 +76,8 @@ TEST(ClosedLoop, PaperSetupOnTheIdealPlantIsWithinTwentyPercentOfTheOfflineOptim
 // on the 12 ms grid, solved on the reference with its last sample held for 10 s and compared over the
 // reference's own samples. Runs each preset on the ideal plant with SM; checks the limits and the
 // fallbacks of every run.
+constexpr double kDefaultGapBound = 1.10;  // the default's target on every reference of the gap study
+
 class BestAchievable {
  public:
   explicit BestAchievable(const Recording& reference) : p_(DefaultParameters()), reference_(reference) {
@@ -120,13 +122,12 @@ class BestAchievable {
 // The reference: the battery's f_x doublet (4 m/s^2, 1 s; 9 s in all), where the default measures 0.996
 // and the paper's setup 1.56.
 TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet) {
-  constexpr double kGapBound = 1.10;  // the default's target on every reference of the gap study
   const BestAchievable best(BatterySignal("f_x_doublet_A4_D1.h5", DefaultParameters().sample_time));
   ASSERT_TRUE(best.converged());
   const double default_gap = best.Gap("default"), paper_gap = best.Gap("paper");
   RecordProperty("default_gap", std::to_string(default_gap));
   RecordProperty("paper_gap", std::to_string(paper_gap));
-  EXPECT_LE(default_gap, kGapBound);
+  EXPECT_LE(default_gap, kDefaultGapBound);
   // The paper's setup is far from it on this signal: the bound tells the setups apart.
   EXPECT_GT(paper_gap, 1.3);
   std::printf("gap: default %.4f, paper %.4f\n", default_gap, paper_gap);
@@ -136,14 +137,13 @@ TEST(ClosedLoop, DefaultIsWithinTenPercentOfTheBestAchievableMotionOnAnFxDoublet
 // default's two plans on 8.64 s measure 1.004 of the best achievable motion, one plan on 4.8 s
 // (--preset=one_plan48) 1.110 (docs/gap.md, "One plan on every reference").
 TEST(ClosedLoop, DefaultsLongHorizonFollowsTheFxPulseWhereOnePlanOnFourPointEightSecondsDoesNot) {
-  constexpr double kGapBound = 1.10;      // the default's target on every reference of the gap study
   constexpr double kOnePlanExcess = 0.05;  // one plan's gap is at least this much above the default's
   const BestAchievable best(BatterySignal("f_x_pulse_A4_D3.h5", DefaultParameters().sample_time));
   ASSERT_TRUE(best.converged());
   const double default_gap = best.Gap("default"), one_plan_gap = best.Gap("one_plan48");
   RecordProperty("default_gap", std::to_string(default_gap));
   RecordProperty("one_plan48_gap", std::to_string(one_plan_gap));
-  EXPECT_LE(default_gap, kGapBound);
+  EXPECT_LE(default_gap, kDefaultGapBound);
   EXPECT_GT(one_plan_gap, default_gap + kOnePlanExcess);
   std::printf("f_x pulse: gap default %.4f, one_plan48 %.4f\n", default_gap, one_plan_gap);
 }
@@ -154,7 +154,6 @@ TEST(ClosedLoop, DefaultsLongHorizonFollowsTheFxPulseWhereOnePlanOnFourPointEigh
 // 1.27. The default's Levenberg-Marquardt term damps the step (docs/online.md, "The
 // Levenberg-Marquardt term"): no chatter, and within 1.10 of the best achievable motion.
 TEST(ClosedLoop, DefaultFollowsTheVerticalDoubletWithoutChatter) {
-  constexpr double kGapBound = 1.10;
   // Ten times the optimum's own second difference here (0.002), a fifteenth of the chatter above.
   constexpr double kChatterBound = 0.02;
   const BestAchievable best(BatterySignal("f_z_doublet_A2_D3.h5", DefaultParameters().sample_time));
@@ -165,7 +164,7 @@ TEST(ClosedLoop, DefaultFollowsTheVerticalDoubletWithoutChatter) {
   const double chatter = CommandChatter(run, &axis);
   RecordProperty("gap", std::to_string(gap));
   RecordProperty("chatter", std::to_string(chatter));
-  EXPECT_LE(gap, kGapBound);
+  EXPECT_LE(gap, kDefaultGapBound);
   EXPECT_LE(chatter, kChatterBound) << "axis " << axis + 1;
   std::printf("vertical doublet: gap %.4f, chatter %.4f (axis %d)\n", gap, chatter, axis + 1);
 }
