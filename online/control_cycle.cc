@@ -28,12 +28,13 @@ bool ControlCycleOptions::IsValid(std::string* why) const {
   const AlternativePlanOptions& a = alternative;
   if (!(a.margin >= 0.0 && a.margin < 1.0) || a.check_interval < 1 || a.confirmations < 1 ||
       !(a.immediate_margin >= 0.0 && a.immediate_margin < 1.0) || !(a.distinct_wrist > 0.0) ||
-      !(a.preparation_wait >= 0.0) || !std::isfinite(a.preparation_wait) ||
+      !(a.preparation_wait >= 0.0) || !std::isfinite(a.preparation_wait) || a.max_sqp_iterations < 0 ||
+      !(a.preparation_budget >= 0.0) || !std::isfinite(a.preparation_budget) ||
       !std::isfinite(a.distinct_wrist) || !(a.useless_ratio > 1.0) || !std::isfinite(a.levenberg_marquardt)) {
     if (why) {
       *why = "alternative plan: margin must be in [0, 1), check_interval >= 1, confirmations >= 1, "
              "immediate_margin in [0, 1), distinct_wrist finite and > 0, useless_ratio > 1, "
-             "preparation_wait finite and >= 0, "
+             "preparation_wait finite and >= 0, max_sqp_iterations >= 0, preparation_budget finite and >= 0, "
              "levenberg_marquardt finite";
     }
     return false;
@@ -165,6 +166,15 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     if (!(v >= 0.0 && v <= 1.0)) throw ConfigError(config.Where(wait) + ": key '" + wait + "' must be in [0, 1] s");
     a.preparation_wait = v;
   }
+  count("alternative_plan.max_sqp_iterations", 0, &a.max_sqp_iterations);
+  const std::string alt_budget = "alternative_plan.preparation_budget";
+  if (config.Has(alt_budget)) {
+    const double v = config.TakeScalar(alt_budget);
+    if (!(v >= 0.0 && v <= 10.0)) {
+      throw ConfigError(config.Where(alt_budget) + ": key '" + alt_budget + "' must be in [0, 10] s");
+    }
+    a.preparation_budget = v;
+  }
   positive("alternative_plan.distinct_wrist", &a.distinct_wrist);
   const std::string useless = "alternative_plan.useless_ratio";
   if (config.Has(useless)) {
@@ -181,6 +191,15 @@ CmsParameters AlternativeParameters(const CmsParameters& params, const Alternati
   if (a.levenberg_marquardt >= 0.0) p.levenberg_marquardt = a.levenberg_marquardt;
   return p;
 }
+// The second plan's RTI options: the plan's, with its own iterations and budget if set.
+RtiOptions AlternativeRtiOptions(const RtiOptions& rti, const AlternativePlanOptions& a) {
+  RtiOptions o = rti;
+  if (a.max_sqp_iterations > 0) {
+    o.max_sqp_iterations = a.max_sqp_iterations;
+    o.preparation_budget_s = a.preparation_budget;
+  }
+  return o;
+}
 }  // namespace
 
 template <typename Model>
@@ -189,7 +208,7 @@ ControlCycle<Model>::ControlCycle(const CmsParameters& params, const ControlCycl
     : params_(params),
       options_(options),
       controller_(params, options.rti),
-      alternative_(AlternativeParameters(params, options.alternative), options.rti),
+      alternative_(AlternativeParameters(params, options.alternative), AlternativeRtiOptions(options.rti, options.alternative)),
       mirror_x_(params.horizon + 1, State::Zero()),
       mirror_u_(params.horizon, VecU::Zero()),
       kalman_(params, options.kalman),

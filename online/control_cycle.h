@@ -83,6 +83,12 @@ struct AlternativePlanOptions {
   // controllers: the plan sent to the robot is prepared with the plan's beta. Damped like the plan, the
   // second plan found the other way less often (docs/gap.md, "The Levenberg-Marquardt term").
   double levenberg_marquardt = 0.01;
+  // The second plan's Gauss-Newton iterations per preparation and their budget [s] (as
+  // rti.max_sqp_iterations and rti.preparation_budget, for the second plan's controller only; 0: the
+  // plan's own). On the worker the second plan has the whole cycle, and its iterations never delay an
+  // answer: they only bring it closer to its way's optimum before it is compared.
+  int max_sqp_iterations = 0;
+  double preparation_budget = 0.0;
 };
 
 struct ControlCycleOptions {
@@ -119,7 +125,8 @@ struct ControlCycleOptions {
 // ([0, 1)), alternative_plan.check_interval (samples), alternative_plan.distinct_wrist (rad),
 // alternative_plan.useless_ratio (> 1), alternative_plan.levenberg_marquardt (>= 0),
 // alternative_plan.confirmations (>= 1), alternative_plan.immediate_margin ([0, 1)),
-// alternative_plan.preparation_wait (s, >= 0). Throws ConfigError
+// alternative_plan.preparation_wait (s, >= 0), alternative_plan.max_sqp_iterations (>= 0),
+// alternative_plan.preparation_budget (s, >= 0). Throws ConfigError
 // naming the key.
 void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options);
 

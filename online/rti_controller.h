@@ -227,6 +227,7 @@ class RtiController {
   const qp::SolverSummary& qp_summary() const { return solver_.summary(); }
   const Model& model() const { return model_; }
   const CmsParameters& params() const { return params_; }
+  const RtiOptions& options() const { return options_; }
   int horizon() const { return N_; }
 
  private:

@@ -146,7 +146,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
       "alternative_plan.distinct_wrist = 0.3\nalternative_plan.useless_ratio = 2\nalternative_plan.parallel = 1\n"
       "alternative_plan.wait_for_distinct_mirror = 0\nalternative_plan.levenberg_marquardt = 0.05\n"
       "alternative_plan.confirmations = 4\nalternative_plan.immediate_margin = 0.3\n"
-      "alternative_plan.preparation_wait = 0.002\n",
+      "alternative_plan.preparation_wait = 0.002\nalternative_plan.max_sqp_iterations = 3\n"
+      "alternative_plan.preparation_budget = 0.008\n",
       "test");
   ApplyControlCycleConfig(config, &o);
   config.CheckAllUsed();
@@ -161,6 +162,8 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
   EXPECT_DOUBLE_EQ(o.alternative.useless_ratio, 2.0);
   EXPECT_FALSE(o.alternative.wait_for_distinct_mirror);  // its default is 1
   EXPECT_DOUBLE_EQ(o.alternative.levenberg_marquardt, 0.05);
+  EXPECT_EQ(o.alternative.max_sqp_iterations, 3);
+  EXPECT_DOUBLE_EQ(o.alternative.preparation_budget, 0.008);
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   for (const std::string bad : {"alternative_plan.enabled = 2", "alternative_plan.parallel = 0.5",
@@ -170,7 +173,10 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
                                 "alternative_plan.confirmations = 1.5", "alternative_plan.immediate_margin = 1",
                                 "alternative_plan.distinct_wrist = 0",
                                 "alternative_plan.useless_ratio = 1", "alternative_plan.levenberg_marquardt = -1",
-                                "alternative_plan.preparation_wait = -0.001", "alternative_plan.preparation_wait = 2"}) {
+                                "alternative_plan.preparation_wait = -0.001", "alternative_plan.preparation_wait = 2",
+                                "alternative_plan.max_sqp_iterations = -1", "alternative_plan.max_sqp_iterations = 1.5",
+                                "alternative_plan.preparation_budget = -0.001",
+                                "alternative_plan.preparation_budget = 11"}) {
     ControlCycleOptions other;
     ConfigFile c = ConfigFile::Parse(bad + "\n", "test");
     try {
@@ -193,6 +199,15 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
     two.alternative.levenberg_marquardt = -1.0;  // the plan's own
     ControlCycle<PlainStageModel> same(p, two, p.x_neutral());
     EXPECT_EQ(same.alternative().params().levenberg_marquardt, p.levenberg_marquardt);
+    // Its own Gauss-Newton iterations and budget; 0 keeps the plan's.
+    EXPECT_EQ(cycle.alternative().options().max_sqp_iterations, two.rti.max_sqp_iterations);
+    two.alternative.max_sqp_iterations = 3;
+    two.alternative.preparation_budget = 0.008;
+    ControlCycle<PlainStageModel> more(p, two, p.x_neutral());
+    EXPECT_EQ(more.alternative().options().max_sqp_iterations, 3);
+    EXPECT_DOUBLE_EQ(more.alternative().options().preparation_budget_s, 0.008);
+    EXPECT_EQ(more.controller().options().max_sqp_iterations, two.rti.max_sqp_iterations);
+    EXPECT_DOUBLE_EQ(more.controller().options().preparation_budget_s, two.rti.preparation_budget_s);
   }
   // It needs the advanced step: the paper's RTI has no prepared QP to compare.
   o.rti.feedback_phase = FeedbackPhase::kQp;
