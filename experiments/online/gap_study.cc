@@ -451,7 +451,9 @@ int Run() {
           all_good = all_good && converged;
           have_best = true;
         }
-        const double online = MeanOutputCost(p, felt, OutputSource::kMeasured);
+        // With the yardstick's weights: a variant that changes the weights of eq. (12) changes its
+        // controller, not the measure.
+        const double online = MeanOutputCost(base, felt, OutputSource::kMeasured);
         // The whole stage cost of the run, with the yardstick's weights: its felt tracking and its own
         // state and input part over the same samples. A gap well above this one is a way of moving that
         // eq. (12) ranks close to the optimum's while it tracks worse (docs/gap.md, "Tracking and washout").

@@ -128,6 +128,30 @@ TEST_F(GapStudy, AVariantsFilterKeysReachItsClosedLoopAndTheRestartKeepsASecondO
   EXPECT_NE(out.find("objective"), std::string::npos) << out;
 }
 
+TEST_F(GapStudy, AVariantsWeightsChangeItsControllerNotTheMeasure) {
+  std::string out;
+  // Every weight of eq. (11) three times (the objective, beta included, nine times): the same
+  // controller, the same motion. Measured with the variant's own weights its tracking cost would be
+  // nine times the default's; with the yardstick's it is the default's.
+  const std::string scaled =
+      "w_y = 3, 3, 3, 30, 30, 30;w_u = 0.6, 0.6, 0.6, 0.6, 0.6, 0.6, 0.6, 0.6;"
+      "w_q = 0.36, 0, 0.6, 0.6, 0.6, 0.6, 0.6, 300;w_v = 0, 0, 0, 0, 0, 0, 0, 15000;"
+      "w_q_terminal = 0.09, 0.09, 0.09, 0.09, 0.09, 0.09, 0.09, 300;"
+      "w_v_terminal = 30, 30, 30, 30, 30, 30, 30, 15000;levenberg_marquardt = 2.7;"
+      "alternative_plan.levenberg_marquardt = 0.09";
+  ASSERT_EQ(RunTool("cms_gap_study", CommonArgs() + "--custom='" + scaled + "'", &out), 0) << out;
+  std::map<std::string, std::map<std::string, std::string>> by_variant;
+  for (const auto& row : ReadCsv(dir_ + "/study.csv")) by_variant[row.at("variant")] = row;
+  ASSERT_EQ(by_variant.size(), 2u) << out;
+  // The same motion up to the QP's tolerances (measured: 0.1 %).
+  constexpr double kSameMotion = 0.02;
+  for (const std::string column : {"online_tracking", "online_stage_cost"}) {
+    const double custom = std::stod(by_variant["custom"].at(column));
+    const double def = std::stod(by_variant["default"].at(column));
+    EXPECT_NEAR(custom / def, 1.0, kSameMotion) << column << ": custom " << custom << ", default " << def;
+  }
+}
+
 TEST_F(GapStudy, RestartVariantChoosesTheRunTheSecondOptimumStartsFrom) {
   std::string out;
   const std::string common = CommonArgs() + "--custom='levenberg_marquardt = 0.1' ";
