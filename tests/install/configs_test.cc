@@ -164,6 +164,10 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
           e.alternative.wait_for_distinct_mirror, &d);
   Compare("alternative_plan.levenberg_marquardt", c.alternative.levenberg_marquardt,
           e.alternative.levenberg_marquardt, &d);
+  Compare("alternative_plan.max_sqp_iterations", c.alternative.max_sqp_iterations,
+          e.alternative.max_sqp_iterations, &d);
+  Compare("alternative_plan.preparation_budget", c.alternative.preparation_budget,
+          e.alternative.preparation_budget, &d);
 
   Compare("plant.kind", a.plant.kind, b.plant.kind, &d);
   Compare("plant.imu_force_noise", a.plant.imu_force_noise, b.plant.imu_force_noise, &d);
