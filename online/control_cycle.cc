@@ -191,13 +191,11 @@ CmsParameters AlternativeParameters(const CmsParameters& params, const Alternati
   if (a.levenberg_marquardt >= 0.0) p.levenberg_marquardt = a.levenberg_marquardt;
   return p;
 }
-// The second plan's RTI options: the plan's, with its own iterations and budget if set.
+// The second plan's RTI options: the plan's, with its own iterations and budget where they are set (> 0).
 RtiOptions AlternativeRtiOptions(const RtiOptions& rti, const AlternativePlanOptions& a) {
   RtiOptions o = rti;
-  if (a.max_sqp_iterations > 0) {
-    o.max_sqp_iterations = a.max_sqp_iterations;
-    o.preparation_budget_s = a.preparation_budget;
-  }
+  if (a.max_sqp_iterations > 0) o.max_sqp_iterations = a.max_sqp_iterations;
+  if (a.preparation_budget > 0.0) o.preparation_budget_s = a.preparation_budget;
   return o;
 }
 }  // namespace
@@ -208,7 +206,8 @@ ControlCycle<Model>::ControlCycle(const CmsParameters& params, const ControlCycl
     : params_(params),
       options_(options),
       controller_(params, options.rti),
-      alternative_(AlternativeParameters(params, options.alternative), AlternativeRtiOptions(options.rti, options.alternative)),
+      alternative_(AlternativeParameters(params, options.alternative),
+                   AlternativeRtiOptions(options.rti, options.alternative)),
       mirror_x_(params.horizon + 1, State::Zero()),
       mirror_u_(params.horizon, VecU::Zero()),
       kalman_(params, options.kalman),

@@ -84,8 +84,8 @@ struct AlternativePlanOptions {
   // second plan found the other way less often (docs/gap.md, "The Levenberg-Marquardt term").
   double levenberg_marquardt = 0.01;
   // The second plan's Gauss-Newton iterations per preparation and their budget [s] (as
-  // rti.max_sqp_iterations and rti.preparation_budget, for the second plan's controller only; 0: the
-  // plan's own). On the worker the second plan has the whole cycle, and its iterations never delay an
+  // rti.max_sqp_iterations and rti.preparation_budget, for the second plan's controller only; each
+  // 0: the plan's own). On the worker the second plan has the whole cycle, and its iterations never delay an
   // answer: they only bring it closer to its way's optimum before it is compared.
   int max_sqp_iterations = 0;
   double preparation_budget = 0.0;

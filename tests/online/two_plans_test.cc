@@ -199,9 +199,13 @@ TEST(TwoPlans, KeysSetTheOptionsAndBadValuesAreRefusedByName) {
     two.alternative.levenberg_marquardt = -1.0;  // the plan's own
     ControlCycle<PlainStageModel> same(p, two, p.x_neutral());
     EXPECT_EQ(same.alternative().params().levenberg_marquardt, p.levenberg_marquardt);
-    // Its own Gauss-Newton iterations and budget; 0 keeps the plan's.
+    // Its own Gauss-Newton iterations and budget; 0 keeps the plan's, each on its own.
     EXPECT_EQ(cycle.alternative().options().max_sqp_iterations, two.rti.max_sqp_iterations);
+    EXPECT_DOUBLE_EQ(cycle.alternative().options().preparation_budget_s, two.rti.preparation_budget_s);
     two.alternative.max_sqp_iterations = 3;
+    ControlCycle<PlainStageModel> iterations_only(p, two, p.x_neutral());
+    EXPECT_EQ(iterations_only.alternative().options().max_sqp_iterations, 3);
+    EXPECT_DOUBLE_EQ(iterations_only.alternative().options().preparation_budget_s, two.rti.preparation_budget_s);
     two.alternative.preparation_budget = 0.008;
     ControlCycle<PlainStageModel> more(p, two, p.x_neutral());
     EXPECT_EQ(more.alternative().options().max_sqp_iterations, 3);
