@@ -320,6 +320,7 @@ TEST(GapTable, StageCostGapCountsTheWholeStageCost) {
   fs::remove_all(dir);
 }
 
+// The layout of two setups, on the cheaper one-plan preset (the default's own cells are the next test's).
 TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) {
   const std::string dir = ScratchDir("table5_beside");
   const std::string md = dir + "/page.md";
@@ -328,7 +329,7 @@ TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) 
     page << "# A page\n\nOwn text before.\n\n<!-- cms_table5 begin -->\nold table\n<!-- cms_table5 end -->\n"
             "\nOwn text after.\n";
   }
-  const CommandResult r = testing::RunProgram(CMS_TABLE5_BIN, "--quick --beside=paper --out=" + md, false);
+  const CommandResult r = testing::RunProgram(CMS_TABLE5_BIN, "--quick --preset=one_plan48 --beside=paper --out=" + md, false);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string text = ReadAll(md);
   EXPECT_EQ(text.find("# A page\n\nOwn text before.\n\n<!-- cms_table5 begin -->\n"), 0u) << text;
@@ -342,8 +343,8 @@ TEST(CmsTable5, BesideShowsTheSecondSetupsColumnsAndMarkersKeepThePagesOwnText) 
   for (const std::string& c : cells) EXPECT_TRUE(std::isfinite(std::stod(c))) << c;
   // Safety and speed for each setup.
   EXPECT_NE(text.find("- paper AM: 7 runs"), std::string::npos) << text;
-  EXPECT_NE(text.find("- default AM: 7 runs"), std::string::npos) << text;
-  EXPECT_NE(text.find("| default AM | "), std::string::npos) << text;
+  EXPECT_NE(text.find("- one_plan48 AM: 7 runs"), std::string::npos) << text;
+  EXPECT_NE(text.find("| one_plan48 AM | "), std::string::npos) << text;
   fs::remove_all(dir);
 }
 
