@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # The maneuver sets of docs/gap.md, for the experiment scripts to source (not to run):
 #   battery55_references OUT_DIR BIN   the paper's 48 test signals (cms_signal --battery, built into
 #                                      OUT_DIR/refs/battery once) and the double lane change at 40-100 km/h
@@ -5,6 +6,10 @@
 #   fresh12_references OUT_DIR BIN     the 12 maneuvers that no choice was made on: amplitudes and
 #                                      durations between the battery's (built into OUT_DIR/refs/fresh
 #                                      once) and the lane change at 45, 65 and 85 km/h ("Two plans")
+#   second16_references OUT_DIR BIN    16 more that no choice was made on: amplitudes between the
+#                                      battery's, durations of 1.5 and 2.5 s (built into OUT_DIR/refs/second
+#                                      once) and the lane change at 55, 75 and 95 km/h ("A second set of
+#                                      maneuvers not in the tests")
 # Each prints the comma-separated --references of cms_gap_study.
 
 battery55_references() {
@@ -27,4 +32,21 @@ fresh12_references() {
     list="$list$file,"
   done
   echo "${list}dlc:45,dlc:65,dlc:85"
+}
+
+second16_references() {
+  local out=$1 bin=$2 list="" f channel shape amplitude duration file
+  local second=(f_x:doublet:2.5:1.5 f_x:pulse:3.5:2.5 f_y:doublet:3.5:2.5 f_y:pulse:2.5:1.5
+                f_z:doublet:1.2:2.5 f_z:pulse:1.8:1.5 omega_x:triangle:0.25:1.5
+                omega_x:triangle_doublet:0.25:2.5 omega_y:triangle:0.25:2.5 omega_y:triangle_doublet:0.2:1.5
+                omega_z:triangle:0.6:2.5 omega_z:triangle_doublet:0.6:1.5 omega_z:triangle_doublet:0.9:2.5)
+  mkdir -p "$out/refs/second"
+  for f in "${second[@]}"; do
+    IFS=: read -r channel shape amplitude duration <<< "$f"
+    file="$out/refs/second/${channel}_${shape}_A${amplitude}_D${duration}.h5"
+    [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
+      --duration="$duration" --out="$file" > /dev/null
+    list="$list$file,"
+  done
+  echo "${list}dlc:55,dlc:75,dlc:95"
 }
