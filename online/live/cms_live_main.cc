@@ -37,9 +37,11 @@ DEFINE_string(config, "",
               "parameter file (core keys, kalman.*, guard.*, supervisor.*, cycle.*, rti.*, rsi.sign, rsi.offset)");
 DEFINE_string(warm_start, "", "offline solution of the --reference recording to start cueing on");
 DEFINE_string(preset, "default", "controller setup before --config: default, two_plans, one_plan48, one_plan or paper (docs/online.md, \"Presets\")");
-DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle (warns if not permitted)");
+DEFINE_bool(realtime, false, "mlockall, SCHED_FIFO and a CPU affinity for the cycle, the CPUs' wake-up latency held at 0 us (warns if not permitted)");
 DEFINE_int32(cpu, 1, "CPU of the cycle's thread with --realtime");
 DEFINE_int32(worker_cpu, 0, "CPU of the second plan's worker thread with --realtime (alternative_plan.parallel = 1)");
+DEFINE_string(cpu_latency_device, "/dev/cpu_dma_latency",
+              "with --realtime, the PM QoS device where the CPUs' wake-up latency is held at 0 us for the session (empty: not touched)");
 DEFINE_double(connect_timeout, 60.0, "seconds to wait for the robot's first datagram");
 DEFINE_double(robot_timeout, 1.0, "a session ends when the robot has been silent this many seconds");
 DEFINE_double(hold_time, 0.5, "seconds to keep answering once washed out or stopped, before ending");
@@ -95,6 +97,7 @@ int main(int argc, char** argv) {
     options.realtime = FLAGS_realtime;
     options.cpu = FLAGS_cpu;
     options.worker_cpu = FLAGS_worker_cpu;
+    options.cpu_latency_path = FLAGS_cpu_latency_device;
     options.connect_timeout_s = FLAGS_connect_timeout;
     options.robot_timeout_s = FLAGS_robot_timeout;
     options.hold_time_s = FLAGS_hold_time;

@@ -17,6 +17,7 @@
 #include "io/errors.h"
 #include "online/closed_loop.h"
 #include "online/live/live_log.h"
+#include "online/live/periodic_clock.h"
 #include "online/safety_filter.h"
 
 namespace cms::live {
@@ -122,8 +123,13 @@ LiveSummary Run(const CmsParameters& params, const LiveOptions& options, Referen
   summary.latency_s.reserve(capacity);
   summary.preparation_s.reserve(capacity);
   summary.feedback_s.reserve(capacity);
+  std::unique_ptr<CpuWakeupLatencyHold> wakeup_hold;  // released when the session ends
   if (options.realtime) {
     summary.realtime_report = EnterRealtime(options);
+    if (!options.cpu_latency_path.empty()) {
+      wakeup_hold = std::make_unique<CpuWakeupLatencyHold>(options.cpu_latency_path);
+      summary.realtime_report += "; " + wakeup_hold->report();
+    }
     if (PlanWorker* worker = cycle.plan_worker()) {
       // The second plan's worker at the cycle's priority, on its own CPU.
       summary.realtime_report += "; second plan's worker: " +

@@ -37,10 +37,13 @@ struct LiveOptions {
   double connect_timeout_s = 60.0;  // wait this long for the robot's first datagram
   double robot_timeout_s = 1.0;   // a session ends when the robot has been silent this long
   double hold_time_s = 0.5;       // answer this long in hold / fault_hold, then end the session
-  bool realtime = false;          // mlockall, SCHED_FIFO and CPU affinity for the cycle's thread
+  bool realtime = false;          // mlockall, SCHED_FIFO and CPU affinity for the cycle's thread, wake-up latency held
   int realtime_priority = 80;
   int cpu = 1;                    // CPU for the cycle's thread with realtime
   int worker_cpu = 0;             // CPU for the second plan's worker thread with realtime (two plans, parallel)
+  // With realtime: the CPUs' wake-up latency held at 0 us there for the session (CpuWakeupLatencyHold;
+  // empty: not touched).
+  std::string cpu_latency_path = "/dev/cpu_dma_latency";
   bool progress = true;           // a line a second on stderr
   std::size_t log_ring_capacity = 1 << 14;
   // An offline solution of the replayed recording: cueing starts on its plan (not owned).

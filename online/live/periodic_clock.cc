@@ -1,7 +1,12 @@
 #include "online/live/periodic_clock.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <csignal>
+#include <cstdint>
+#include <cstring>
 
 namespace cms::live {
 namespace {
@@ -48,6 +53,26 @@ bool SleepUntil(const timespec& deadline) {
     if (result != EINTR) return !g_stop;
   }
   return false;
+}
+
+CpuWakeupLatencyHold::CpuWakeupLatencyHold(const std::string& path) {
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd_ < 0) {
+    report_ = "wake-up latency not held (" + path + ": " + std::strerror(errno) + ")";
+    return;
+  }
+  const std::int32_t microseconds = 0;  // the kernel reads a binary s32
+  if (::write(fd_, &microseconds, sizeof(microseconds)) != static_cast<ssize_t>(sizeof(microseconds))) {
+    report_ = "wake-up latency not held (" + path + ": " + std::strerror(errno) + ")";
+    ::close(fd_);
+    fd_ = -1;
+    return;
+  }
+  report_ = "wake-up latency 0 us held (" + path + ")";
+}
+
+CpuWakeupLatencyHold::~CpuWakeupLatencyHold() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 }  // namespace cms::live

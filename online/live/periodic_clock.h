@@ -4,6 +4,7 @@
 #pragma once
 
 #include <ctime>
+#include <string>
 
 namespace cms::live {
 
@@ -18,5 +19,25 @@ bool StopRequested();
 
 // Sleeps until the absolute CLOCK_MONOTONIC time `deadline`; returns false, early, on a stop request.
 bool SleepUntil(const timespec& deadline);
+
+// Holds the CPUs' wake-up latency at 0 us while it lives (Linux PM QoS: a request written to
+// /dev/cpu_dma_latency holds while the file stays open), so a CPU idle between two cycles waits in its
+// shallowest idle state (polling) and the cycle's work after a datagram does not start with a deep
+// idle state's exit. Power-hungry by design: for the session only. A failure is a warning in report(),
+// never an error (docs/live.md, "Speed").
+class CpuWakeupLatencyHold {
+ public:
+  explicit CpuWakeupLatencyHold(const std::string& path = "/dev/cpu_dma_latency");
+  ~CpuWakeupLatencyHold();
+  CpuWakeupLatencyHold(const CpuWakeupLatencyHold&) = delete;
+  CpuWakeupLatencyHold& operator=(const CpuWakeupLatencyHold&) = delete;
+
+  bool held() const { return fd_ >= 0; }
+  const std::string& report() const { return report_; }
+
+ private:
+  int fd_ = -1;
+  std::string report_;
+};
 
 }  // namespace cms::live
