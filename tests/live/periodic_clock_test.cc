@@ -25,7 +25,7 @@ int OpenFileDescriptors() {
 }
 
 TEST(CpuWakeupLatencyHold, WritesZeroMicrosecondsAndClosesWhenItEnds) {
-  const std::string path = ::testing::TempDir() + "/cpu_latency_request";
+  const std::string path = ::testing::TempDir() + "/cpu_latency_request_" + std::to_string(::getpid());
   std::ofstream(path).close();
   const int before = OpenFileDescriptors();
   {
