@@ -18,35 +18,35 @@ battery55_references() {
   echo "$(ls "$out"/refs/battery/*.h5 | paste -sd,),dlc:40,dlc:50,dlc:60,dlc:70,dlc:80,dlc:90,dlc:100"
 }
 
-fresh12_references() {
-  local out=$1 bin=$2 list="" f channel shape amplitude duration file
-  local fresh=(f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 omega_z:triangle:0.75:2
-               omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2
-               f_z:doublet:1.5:2)
-  mkdir -p "$out/refs/fresh"
-  for f in "${fresh[@]}"; do
+# synthetic_references DIR BIN CHANNEL:SHAPE:AMPLITUDE:DURATION...: builds each signal into DIR once
+# (cms_signal) and prints the files, each followed by a comma.
+synthetic_references() {
+  local dir=$1 bin=$2 list="" f channel shape amplitude duration file
+  shift 2
+  mkdir -p "$dir"
+  for f in "$@"; do
     IFS=: read -r channel shape amplitude duration <<< "$f"
-    file="$out/refs/fresh/${channel}_${shape}_A${amplitude}_D${duration}.h5"
+    file="$dir/${channel}_${shape}_A${amplitude}_D${duration}.h5"
     [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
       --duration="$duration" --out="$file" > /dev/null
     list="$list$file,"
   done
+  echo "$list"
+}
+
+fresh12_references() {
+  local list
+  list=$(synthetic_references "$1/refs/fresh" "$2" f_y:doublet:3:2 f_y:pulse:3:2 f_x:doublet:3:2 f_x:pulse:3:2 \
+    omega_z:triangle:0.75:2 omega_z:triangle_doublet:0.75:2 omega_x:triangle_doublet:0.2:2 omega_y:triangle:0.2:2 \
+    f_z:doublet:1.5:2)
   echo "${list}dlc:45,dlc:65,dlc:85"
 }
 
 second16_references() {
-  local out=$1 bin=$2 list="" f channel shape amplitude duration file
-  local second=(f_x:doublet:2.5:1.5 f_x:pulse:3.5:2.5 f_y:doublet:3.5:2.5 f_y:pulse:2.5:1.5
-                f_z:doublet:1.2:2.5 f_z:pulse:1.8:1.5 omega_x:triangle:0.25:1.5
-                omega_x:triangle_doublet:0.25:2.5 omega_y:triangle:0.25:2.5 omega_y:triangle_doublet:0.2:1.5
-                omega_z:triangle:0.6:2.5 omega_z:triangle_doublet:0.6:1.5 omega_z:triangle_doublet:0.9:2.5)
-  mkdir -p "$out/refs/second"
-  for f in "${second[@]}"; do
-    IFS=: read -r channel shape amplitude duration <<< "$f"
-    file="$out/refs/second/${channel}_${shape}_A${amplitude}_D${duration}.h5"
-    [ -f "$file" ] || "$bin/cms_signal" --channel="$channel" --shape="$shape" --amplitude="$amplitude" \
-      --duration="$duration" --out="$file" > /dev/null
-    list="$list$file,"
-  done
+  local list
+  list=$(synthetic_references "$1/refs/second" "$2" f_x:doublet:2.5:1.5 f_x:pulse:3.5:2.5 f_y:doublet:3.5:2.5 \
+    f_y:pulse:2.5:1.5 f_z:doublet:1.2:2.5 f_z:pulse:1.8:1.5 omega_x:triangle:0.25:1.5 \
+    omega_x:triangle_doublet:0.25:2.5 omega_y:triangle:0.25:2.5 omega_y:triangle_doublet:0.2:1.5 \
+    omega_z:triangle:0.6:2.5 omega_z:triangle_doublet:0.6:1.5 omega_z:triangle_doublet:0.9:2.5)
   echo "${list}dlc:55,dlc:75,dlc:95"
 }
