@@ -135,7 +135,11 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   // As the live runtime: each step when its sample is due (with a cycle period), the preparation for
   // the next one right after it, so that a second plan on the worker has the rest of the cycle. The
   // first preparation is the previous cycle's: the first step is due when it is done.
+  // The plan for sample 0 is converged before the run (nothing waits for it yet); the cycles then take
+  // rti.max_sqp_iterations each (docs/online.md, "The first plan").
+  cycle.ConvergeNextPlan();
   prepare(0);
+  const double first_plan_time = cycle.last_preparation_time_s();
   const auto loop_start = std::chrono::steady_clock::now();
   for (int i = 0; i < n; ++i) {
     if (options.cycle_period_s > 0.0) {
@@ -176,7 +180,9 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
     out.y_reference.row(i) = ReferenceAt(reference, i).transpose();
     out.y_model.row(i) = controller.model().Output(x_model, u_applied).transpose();
     out.y_measured.row(i) = plant.imu().transpose();
-    out.timing_preparation[i] = step.qp_ran ? cycle.last_preparation_time_s() : 0.0;  // both plans with two
+    // Both plans' with two; sample 0's plan was converged before the run, which no cycle waited for (its
+    // time is the attribute first_plan_time_s).
+    out.timing_preparation[i] = step.qp_ran && i > 0 ? cycle.last_preparation_time_s() : 0.0;
     out.timing_feedback[i] = controller.last_step().feedback_time_s + cycle.last_exchange_time_s();
     if (trace != nullptr) {
       trace->state[i] = static_cast<double>(step.state);
@@ -211,6 +217,12 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   out.numeric_attributes["mean_qp_iterations"] =
       rs.steps > 0 ? static_cast<double>(rs.qp_iteration_total) / rs.steps : 0.0;
   out.numeric_attributes["max_limit_violation"] = max_violation;
+  out.numeric_attributes["first_plan_sqp_iterations"] = static_cast<double>(cycle.first_plan_iterations());
+  out.numeric_attributes["first_plan_time_s"] = first_plan_time;
+  if (cycle_options.alternative.enabled) {
+    out.numeric_attributes["first_mirror_sqp_iterations"] = static_cast<double>(cycle.first_mirror_iterations());
+    out.numeric_attributes["first_plan_mirrored"] = cycle.first_plan_mirrored() ? 1.0 : 0.0;
+  }
   if (cycle_options.alternative.enabled) {
     out.numeric_attributes["alternative_swaps"] = static_cast<double>(cycle.alternative_swaps());
     out.numeric_attributes["alternative_restarts"] = static_cast<double>(cycle.alternative_restarts());

@@ -97,6 +97,15 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     options->rti.feedback_phase = v == 1.0 ? FeedbackPhase::kPredictor : FeedbackPhase::kQp;
   }
   count("rti.max_sqp_iterations", 1, &options->rti.max_sqp_iterations);
+  count("rti.first_plan_max_iterations", 1, &options->rti.first_plan_max_iterations);
+  const std::string first_step = "rti.first_plan_input_step";
+  if (config.Has(first_step)) {
+    const double v = config.TakeScalar(first_step);
+    if (!(v >= 0.0 && std::isfinite(v))) {
+      throw ConfigError(config.Where(first_step) + ": key '" + first_step + "' must be finite and >= 0");
+    }
+    options->rti.first_plan_input_step = v;
+  }
   const std::string warm = "rti.qp_warm_start";
   if (config.Has(warm)) {
     const double v = config.TakeScalar(warm);
@@ -277,7 +286,15 @@ void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
   if (options_.rti.feedback_phase == FeedbackPhase::kPredictor && (!cueing || preview != nullptr)) {
     // The filter has predicted the next sample at the end of Step(): the QP is solved for it.
     bool two_plans = cueing && options_.alternative.enabled && BeginAlternative(*preview);
-    controller_.Prepare(kalman_.state(), cueing ? *preview : rest_preview_);
+    if (converge_next_plan_) {
+      converge_next_plan_ = false;
+      first_plan_iterations_ = controller_.PrepareConverged(kalman_.state(), cueing ? *preview : rest_preview_);
+      if (cueing && options_.alternative.enabled && !two_plans && first_plan_iterations_ > 0) {
+        ConvergeMirrorAndChoose(*preview);
+      }
+    } else {
+      controller_.Prepare(kalman_.state(), cueing ? *preview : rest_preview_);
+    }
     if (alternative_retry_) {
       // A late job was still running when the preparation began and has kept the step it missed: if
       // it is done now, the second plan takes that step and is prepared for this cycle after all (its
@@ -320,10 +337,7 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
   if (worker_) worker_->Wait();  // done (not busy): rethrows what a late job threw, if anything
   if (alternative_restart_pending_ && options_.alternative.wait_for_distinct_mirror) {
     // The mirror about axis 4's present position differs from the plan by twice the plan's own turn.
-    const std::vector<State>& x = controller_.working_states();
-    double turn = 0.0;
-    for (const State& xk : x) turn = std::max(turn, std::abs(xk[4] - x[0][4]));
-    if (2.0 * turn < options_.alternative.distinct_wrist) {
+    if (2.0 * WristTurn() < options_.alternative.distinct_wrist) {
       alternative_step_deferred_ = false;
       ++alternative_waits_;
       return false;
@@ -339,19 +353,7 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
   }
   job_restart_ = alternative_restart_pending_;
   if (job_restart_) {
-    // The plan as this cycle's preparation will move it on, with the wrist turned the mirror way: axes
-    // 4 and 6 reflected about their present positions, their velocities and accelerations negated
-    // after the present state.
-    controller_.PlanToPrepare(&mirror_x_, &mirror_u_);  // same sizes: no allocation
-    for (std::size_t k = 1; k < mirror_x_.size(); ++k) {
-      for (const int axis : {4, 6}) {
-        mirror_x_[k][axis] = 2.0 * mirror_x_[0][axis] - mirror_x_[k][axis];
-        mirror_x_[k][kNumAxes + axis] = -mirror_x_[k][kNumAxes + axis];
-      }
-    }
-    for (VecU& u : mirror_u_) {
-      for (const int axis : {4, 6}) u[axis] = -u[axis];
-    }
+    MirrorPlan();
     alternative_restart_pending_ = false;
     samples_since_check_ = 0;
     alternative_lower_count_ = 0;
@@ -365,6 +367,52 @@ bool ControlCycle<Model>::BeginAlternative(const std::vector<VecY>& preview) {
   std::copy(preview.begin(), preview.begin() + N + 1, alternative_preview_.begin());
   if (worker_) worker_->Start();
   return true;
+}
+
+template <typename Model>
+double ControlCycle<Model>::WristTurn() const {
+  const std::vector<State>& x = controller_.working_states();
+  double turn = 0.0;
+  for (const State& xk : x) turn = std::max(turn, std::abs(xk[4] - x[0][4]));
+  return turn;
+}
+
+template <typename Model>
+void ControlCycle<Model>::MirrorPlan() {
+  // The plan as the next preparation will move it on, with the wrist turned the mirror way: axes 4 and
+  // 6 reflected about their present positions, their velocities and accelerations negated after the
+  // present state.
+  controller_.PlanToPrepare(&mirror_x_, &mirror_u_);  // same sizes: no allocation
+  for (std::size_t k = 1; k < mirror_x_.size(); ++k) {
+    for (const int axis : {4, 6}) {
+      mirror_x_[k][axis] = 2.0 * mirror_x_[0][axis] - mirror_x_[k][axis];
+      mirror_x_[k][kNumAxes + axis] = -mirror_x_[k][kNumAxes + axis];
+    }
+  }
+  for (VecU& u : mirror_u_) {
+    for (const int axis : {4, 6}) u[axis] = -u[axis];
+  }
+}
+
+template <typename Model>
+void ControlCycle<Model>::ConvergeMirrorAndChoose(const std::vector<VecY>& preview) {
+  // The plan was just converged for this state and reference (not shifted since): its mirror, converged
+  // for the same, from the same state (the vibration state of x_bar_0 is not reflected).
+  if (!controller_.prepared_step_accepted() || 2.0 * WristTurn() < options_.alternative.distinct_wrist) return;
+  if (worker_) worker_->Wait();  // no job runs before the first cycle; this keeps it so
+  MirrorPlan();
+  alternative_.SetWorkingTrajectory(mirror_x_, mirror_u_);
+  alternative_.SetCommandState(controller_.command_state());
+  if (alternative_.tracking_mode() != TrackingMode::kOutput) alternative_.SetTrackingMode(TrackingMode::kOutput);
+  alternative_.mutable_state_reference() = controller_.mutable_state_reference();
+  first_mirror_iterations_ = alternative_.PrepareConverged(kalman_.state(), preview);
+  if (first_mirror_iterations_ > 0 && alternative_.prepared_step_accepted() &&
+      alternative_.PlanObjective(preview) < (1.0 - options_.alternative.margin) * controller_.PlanObjective(preview)) {
+    controller_.SwapPlanWith(alternative_);
+    first_plan_mirrored_ = true;
+  }
+  // The second plan starts again on the mirror of the plan kept, as at every start.
+  alternative_restart_pending_ = true;
 }
 
 template <typename Model>

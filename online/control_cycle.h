@@ -172,6 +172,20 @@ class ControlCycle {
   // for the filter's prediction; without it the QP waits for Step(). Startup and washout track the
   // rest reference either way.
   void Prepare(const std::vector<VecY>* preview = nullptr);
+  // The next Prepare() that solves the plan's QP converges it (RtiController::PrepareConverged: up to
+  // rti.first_plan_max_iterations Gauss-Newton iterations, no time budget) instead of taking
+  // rti.max_sqp_iterations within the budget: for the plan prepared before the first cycle, where
+  // nothing waits for it (the closed-loop simulation's start), never inside a running cycle.
+  void ConvergeNextPlan() { converge_next_plan_ = true; }
+  // With two plans that preparation converges the plan's mirror way too, for the same state and
+  // reference, and keeps the way whose converged objective of eq. (11) is lower by the exchange's
+  // margin (both converged: a comparison of two ways, not of two iterates).
+  // The Gauss-Newton iterations the converged plan took (0 before one was prepared), its mirror's (0
+  // if none was converged: one plan, or the plan keeps the wrist within distinct_wrist / 2), and
+  // whether the mirror was taken.
+  int first_plan_iterations() const { return first_plan_iterations_; }
+  int first_mirror_iterations() const { return first_mirror_iterations_; }
+  bool first_plan_mirrored() const { return first_plan_mirrored_; }
   CycleOutput Step(const CycleInput& input);
 
   // Supervisor events from outside the cycle (allocation-free).
@@ -220,6 +234,12 @@ class ControlCycle {
   // worker (false if it is not prepared in this cycle), its preparation finished or waited for and the
   // comparison (Prepare), its step (Step).
   bool BeginAlternative(const std::vector<VecY>& preview);
+  // mirror_x_, mirror_u_: the plan as the next preparation moves it on, the wrist turned the mirror way.
+  void MirrorPlan();
+  // The plan's largest turn of axis 4 from its present position on the horizon.
+  double WristTurn() const;
+  // ConvergeNextPlan() with two plans: the mirror converged and the lower of the two kept.
+  void ConvergeMirrorAndChoose(const std::vector<VecY>& preview);
   void RunAlternativeJob();  // everything done to the second plan in a cycle (on the worker with `parallel`)
   void FinishAlternative(const std::vector<VecY>& preview, std::chrono::steady_clock::time_point start);
   void CompareAlternative(double j_plan);  // the second plan prepared: exchange, or check it is useful
@@ -235,6 +255,10 @@ class ControlCycle {
   bool alternative_restart_pending_ = true;  // start it on the mirror way at the next Prepare()
   bool alternative_late_in_flight_ = false;  // parallel: this cycle's preparation of it was late
   bool alternative_compare_pending_ = false;  // parallel: not ready within the wait, Step() compares
+  bool converge_next_plan_ = false;
+  int first_plan_iterations_ = 0;
+  int first_mirror_iterations_ = 0;
+  bool first_plan_mirrored_ = false;
   bool alternative_retry_ = false;            // parallel: a late job ran on at the preparation's start
   double pending_j_plan_ = 0.0;               // the plan's objective for that comparison
   bool alternative_step_deferred_ = false;   // Step() kept its step for the next preparation:

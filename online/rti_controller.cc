@@ -53,6 +53,10 @@ bool RtiOptions::IsValid(std::string* why) const {
     if (why) *why = "max_sqp_iterations must be >= 1 and preparation_budget_s finite and >= 0";
     return false;
   }
+  if (first_plan_max_iterations < 1 || !(first_plan_input_step >= 0.0) || !std::isfinite(first_plan_input_step)) {
+    if (why) *why = "first_plan_max_iterations must be >= 1 and first_plan_input_step finite and >= 0";
+    return false;
+  }
   if (!(injected_iteration_delay_s >= 0.0 && injected_iteration_delay_s <= 1.0)) {
     if (why) *why = "injected_iteration_delay_s must be in [0, 1] s";
     return false;
@@ -475,20 +479,51 @@ void RtiController<Model>::WaitInjectedDelay(Clock::time_point since) const {
 
 template <typename Model>
 void RtiController<Model>::Prepare(const VecX& x0_axes_predicted, const std::vector<VecY>& reference) {
+  PrepareIterations(x0_axes_predicted, reference, options_.max_sqp_iterations, options_.preparation_budget_s,
+                    /*input_step=*/-1.0);
+}
+
+template <typename Model>
+int RtiController<Model>::PrepareConverged(const VecX& x0_axes_predicted, const std::vector<VecY>& reference) {
+  int last_qp_iterations = 0;
+  const int iterations =
+      PrepareIterations(x0_axes_predicted, reference, options_.first_plan_max_iterations,
+                        std::numeric_limits<double>::infinity(), options_.first_plan_input_step, &last_qp_iterations);
+  if (iterations > 0) {
+    // Counted apart: the steps' mean QP iterations stay those of the cycles.
+    summary_.first_plan_sqp_iterations += iterations;
+    summary_.first_plan_qp_iterations += last_.qp_iterations;
+    last_.qp_iterations = last_qp_iterations;
+  }
+  return iterations;
+}
+
+template <typename Model>
+double RtiController<Model>::LargestInputStep() const {
+  double largest = 0.0;
+  for (int k = 0; k < N_; ++k) largest = std::max(largest, solution_.u[k].cwiseAbs().maxCoeff());
+  return largest;
+}
+
+template <typename Model>
+int RtiController<Model>::PrepareIterations(const VecX& x0_axes_predicted, const std::vector<VecY>& reference,
+                                            int max_iterations, double budget_s, double input_step,
+                                            int* last_qp_iterations) {
   const auto start = Clock::now();
   Prepare();
   predictor_usable_ = true;
-  if (options_.feedback_phase != FeedbackPhase::kPredictor) return;
+  if (options_.feedback_phase != FeedbackPhase::kPredictor) return 0;
   const State x0 = Model::FromAxisState(x0_axes_predicted, x_bar_[0]);
-  if (static_cast<int>(reference.size()) < N_ + 1 || !InputsAreFinite(x0, reference)) return;
+  if (static_cast<int>(reference.size()) < N_ + 1 || !InputsAreFinite(x0, reference)) return 0;
   const auto iteration_start = Clock::now();
   predicted_accepted_ = SolveQp(x0, reference);
   WaitInjectedDelay(iteration_start);
   int iterations = 1;
   int qp_iterations = last_.qp_iterations;
+  if (last_qp_iterations != nullptr) *last_qp_iterations = last_.qp_iterations;
   double last_iteration_s = Seconds(iteration_start);
-  while (predicted_accepted_ && iterations < options_.max_sqp_iterations &&
-         Seconds(start) + last_iteration_s <= options_.preparation_budget_s) {
+  while (predicted_accepted_ && iterations < max_iterations && Seconds(start) + last_iteration_s <= budget_s &&
+         !(input_step >= 0.0 && LargestInputStep() <= input_step)) {
     // A further Gauss-Newton iteration for the same predicted state: take the step, linearise there,
     // solve again. Its increments are relative to the new working trajectory.
     const auto next_start = Clock::now();
@@ -497,6 +532,7 @@ void RtiController<Model>::Prepare(const VecX& x0_axes_predicted, const std::vec
     Prepare();
     predicted_accepted_ = SolveQp(x0, reference);
     qp_iterations += last_.qp_iterations;
+    if (last_qp_iterations != nullptr) *last_qp_iterations = last_.qp_iterations;
     if (!predicted_accepted_) {
       // The plan keeps the accepted steps; this one is dropped.
       for (auto& x : solution_.x) x.setZero();
@@ -514,6 +550,7 @@ void RtiController<Model>::Prepare(const VecX& x0_axes_predicted, const std::vec
   for (int k = 0; k <= N_; ++k) predicted_reference_[k] = reference[k];
   predicted_ = true;
   last_.preparation_time_s = Seconds(start);
+  return iterations;
 }
 
 template <typename Model>

@@ -64,6 +64,14 @@ struct RtiOptions {
   // never waits for them, they improve the plan it is taken from).
   int max_sqp_iterations = 1;
   double preparation_budget_s = 0.006;
+  // The first plan (PrepareConverged; the closed-loop simulation's preparation before its first
+  // sample, where no cycle waits): Gauss-Newton iterations for the same predicted state until the
+  // QP's step in every input is at most first_plan_input_step [m/s^2 or rad/s^2], at most
+  // first_plan_max_iterations, without a time budget. The cycles after it take max_sqp_iterations
+  // each. 1: the first plan is one iteration from the working trajectory, as every other
+  // (docs/online.md, "The first plan").
+  int first_plan_max_iterations = 200;
+  double first_plan_input_step = 1e-4;
   // Fault injection for tests of the deadline-aware loop (a slow machine): every Gauss-Newton iteration
   // of the preparation lasts at least this long (busy wait). 0 in operation.
   double injected_iteration_delay_s = 0.0;
@@ -128,7 +136,10 @@ struct RtiSummary {
   long non_finite_inputs = 0; // steps refused because an input was not finite
   long braking_steps = 0;     // Brake() calls
   long limited_commands = 0;  // steps whose command the safety filter changed
-  long qp_iteration_total = 0;
+  long qp_iteration_total = 0;  // of the steps' preparations and feedbacks, the first plan's not
+  // PrepareConverged(): its Gauss-Newton iterations and their QP iterations.
+  long first_plan_sqp_iterations = 0;
+  long first_plan_qp_iterations = 0;
   std::string BriefReport() const;
 };
 
@@ -174,6 +185,12 @@ class RtiController {
   // shifted plan's) and the reference y_hat at the N + 1 stage times. With FeedbackPhase::kQp, or if
   // an input is not finite, it is Prepare() alone. Allocation-free.
   void Prepare(const VecX& x0_axes_predicted, const std::vector<VecY>& reference);
+  // Prepare(x0_axes_predicted, reference) with up to options().first_plan_max_iterations Gauss-Newton
+  // iterations and no time budget, ending once the QP's step in every input is at most
+  // options().first_plan_input_step: a plan converged for one state and reference before the cycles
+  // start (RTI's one iteration a cycle then follows it). Returns the iterations taken (0 if no QP was
+  // solved). Allocation-free.
+  int PrepareConverged(const VecX& x0_axes_predicted, const std::vector<VecY>& reference);
   // reference: y_hat at the N + 1 stage times t0 + k T (size N + 1). If x0_estimate, the reference or
   // the working trajectory is not finite, no QP is solved: the step's status is kNonFiniteInput and
   // the command is Brake()'s.
@@ -241,6 +258,16 @@ class RtiController {
   // Applies the accepted solution (plus du0 on u_0) or falls back, then forms the command from x0.
   RtiCommand Apply(bool accepted, const State& x0_estimate, const VecU& du0);
   void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
+  // Prepare(x0_axes_predicted, reference) with up to max_iterations Gauss-Newton iterations, a further
+  // one only while the preparation with one more as long as the last stays within budget_s, ending
+  // early once the QP's step in every input is at most input_step (< 0: never). Returns the
+  // iterations taken (0 if no QP was solved).
+  // *last_qp_iterations (if not null): the QP iterations of the last solve alone.
+  int PrepareIterations(const VecX& x0_axes_predicted, const std::vector<VecY>& reference,
+                        int max_iterations, double budget_s, double input_step,
+                        int* last_qp_iterations = nullptr);
+  // The largest input increment of the last solved QP, max_k |du_k|_inf.
+  double LargestInputStep() const;
   // Prepare()'s state bounds, relaxed where x0 cannot reach them (SolveQp): those of the nodes closer
   // than one stage, and every node's along the path of full braking from x0 where it leaves the limits.
   void RelaxBoundsForReach(const State& x0);

@@ -73,6 +73,10 @@ DEFINE_string(custom, "", "one more variant, custom, of --custom_preset: config 
 DEFINE_bool(live_timing, false,
             "every variant's cycles a t_s apart on the steady clock, as live (ClosedLoopOptions::cycle_period_s); "
             "the variants named _live have it anyway");
+DEFINE_int32(first_plan_max_iterations, 0,
+             "every variant's rti.first_plan_max_iterations (1: the plan for the first sample is one Gauss-Newton "
+             "iteration, not converged before the run, as the figures measured before the converged first plan; "
+             "0: each variant's own) (docs/online.md, \"The first plan\")");
 DEFINE_string(custom_preset, "default", "the preset the custom variant's keys apply to (default, two_plans, one_plan48, one_plan or paper)");
 DEFINE_string(problem, "",
               "core config keys separated by ';' (weights, limits, q_neutral) over the built-in values, for the "
@@ -329,6 +333,10 @@ int Run() {
   }
   if (FLAGS_references.empty()) throw InputError("missing --references");
   if (!(FLAGS_end_hold >= 0.0 && std::isfinite(FLAGS_end_hold))) throw InputError("--end_hold must be >= 0");
+  if (FLAGS_first_plan_max_iterations < 0) {
+    throw InputError("--first_plan_max_iterations=" + std::to_string(FLAGS_first_plan_max_iterations) +
+                     ": must be >= 0 (0: each variant's own)");
+  }
   if (FLAGS_out.empty()) throw InputError("missing --out=FILE.csv");
   std::vector<Variant> variants;
   if (!FLAGS_custom.empty()) {
@@ -421,6 +429,7 @@ int Run() {
         ApplyPlantConfig(keys, &o.plant);  // e.g. plant.position_noise = 0: the estimation's share
         keys.CheckAllUsed();
         if (v.live_timing || FLAGS_live_timing) o.cycle_period_s = p.sample_time;
+        if (FLAGS_first_plan_max_iterations > 0) o.cycle.rti.first_plan_max_iterations = FLAGS_first_plan_max_iterations;
         // RunClosedLoop takes the filter and the RTI options from o itself, not from o.cycle.
         o.rti = o.cycle.rti;
         o.kalman = o.cycle.kalman;

@@ -124,6 +124,8 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("rti.feedback_phase", c.rti.feedback_phase, e.rti.feedback_phase, &d);
   Compare("rti.max_sqp_iterations", c.rti.max_sqp_iterations, e.rti.max_sqp_iterations, &d);
   Compare("rti.preparation_budget", c.rti.preparation_budget_s, e.rti.preparation_budget_s, &d);
+  Compare("rti.first_plan_max_iterations", c.rti.first_plan_max_iterations, e.rti.first_plan_max_iterations, &d);
+  Compare("rti.first_plan_input_step", c.rti.first_plan_input_step, e.rti.first_plan_input_step, &d);
   Compare("rti.injected_iteration_delay", c.rti.injected_iteration_delay_s, e.rti.injected_iteration_delay_s, &d);
   Compare("rti.qp.warm_start", c.rti.qp.warm_start, e.rti.qp.warm_start, &d);
   CompareMatrix("kalman.process_noise_q", c.kalman.process_noise_q, e.kalman.process_noise_q, &d);

@@ -79,8 +79,11 @@ class LiveSession : public ::testing::Test {
                                        "cycle.rest_velocity_tolerance = 0.001\n"
                                        "supervisor.max_consecutive_overruns = 1000\n";
     std::ofstream(Path("noise0.cfg")) << "plant.position_noise = 0\nplant.velocity_noise = 0\n";
-    // cms_online with the margins cms_live keeps for the RSI numbers' six decimals (1e-6 mm, 1e-6 deg).
+    // cms_online with the margins cms_live keeps for the RSI numbers' six decimals (1e-6 mm, 1e-6 deg),
+    // and its first plan prepared as cms_live prepares it (one Gauss-Newton iteration in its cycle, not
+    // converged before the run).
     std::ofstream(Path("online.cfg")) << std::setprecision(17) << "plant.position_noise = 0\nplant.velocity_noise = 0\n"
+                                         "rti.first_plan_max_iterations = 1\n"
                                          "rti.command_resolution = 1e-9, " << kDegree << ", " << kDegree << ", "
                                       << kDegree << ", " << kDegree << ", " << kDegree << ", " << kDegree << ", 1e-9\n";
   }

@@ -96,11 +96,12 @@ class BestAchievable {
                               reference_.time(reference_.size() - 1));
   }
   bool converged() const { return converged_; }
-  // The preset's gap; *run gets its closed-loop run.
-  double Gap(const std::string& preset, Trajectory* run = nullptr) const {
+  // The preset's gap (with `first_plan_max_iterations` if > 0); *run gets its closed-loop run.
+  double Gap(const std::string& preset, Trajectory* run = nullptr, int first_plan_max_iterations = 0) const {
     CmsParameters pp = p_;
     ClosedLoopOptions options;
     ApplyPreset(preset, &pp, &options);
+    if (first_plan_max_iterations > 0) options.rti.first_plan_max_iterations = first_plan_max_iterations;
     options.cycle.alternative.parallel = false;  // as cms_gap_study: independent of the machine's load
     options.plant.kind = PlantKind::kIdeal;
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
@@ -146,6 +147,40 @@ TEST(ClosedLoop, DefaultsLongHorizonFollowsTheFxPulseWhereOnePlanOnFourPointEigh
   EXPECT_LE(default_gap, kDefaultGapBound);
   EXPECT_GT(one_plan_gap, default_gap + kOnePlanExcess);
   std::printf("f_x pulse: gap default %.4f, one_plan48 %.4f\n", default_gap, one_plan_gap);
+}
+
+// The battery's yaw triangle of 0.5 rad/s, 1 s (the signal from 2.5 s, 10 s in all): the optimum starts
+// moving towards it at once, and a plan of one Gauss-Newton iteration a cycle started at rest takes
+// about 50 cycles to converge, commanding as it goes. The first plan converged before the run (the
+// default, docs/online.md, "The first plan") follows it from the first sample: gap 1.007 against 1.133
+// from one iteration, and the first 0.25 s without the start's jolt.
+TEST(ClosedLoop, AConvergedFirstPlanFollowsAWeakYawTriangleFromTheFirstSample) {
+  constexpr double kConvergedGapBound = 1.05;  // the moonshot bound; measured 1.007
+  constexpr double kPlainExcess = 0.05;        // one iteration's gap is at least this much above
+  constexpr int kStartSamples = 21;            // the first 0.25 s
+  const BestAchievable best(BatterySignal("omega_z_triangle_A0.5_D1.h5", DefaultParameters().sample_time));
+  ASSERT_TRUE(best.converged());
+  Trajectory converged, plain;
+  const double converged_gap = best.Gap("default", &converged);
+  const double plain_gap = best.Gap("default", &plain, /*first_plan_max_iterations=*/1);
+  RecordProperty("converged_gap", std::to_string(converged_gap));
+  RecordProperty("plain_gap", std::to_string(plain_gap));
+  EXPECT_LE(converged_gap, kConvergedGapBound);
+  EXPECT_GT(plain_gap, converged_gap + kPlainExcess);
+  EXPECT_GT(converged.numeric_attributes.at("first_plan_sqp_iterations"), 1.0);
+  EXPECT_EQ(plain.numeric_attributes.at("first_plan_sqp_iterations"), 1.0);
+  // The largest vertical specific-force error of the start (the reference is at rest there).
+  const auto start_error = [&](const Trajectory& run) {
+    return (run.y_model.topRows(kStartSamples).col(2) - run.y_reference.topRows(kStartSamples).col(2))
+        .cwiseAbs()
+        .maxCoeff();
+  };
+  const double converged_jolt = start_error(converged), plain_jolt = start_error(plain);
+  RecordProperty("converged_start_error", std::to_string(converged_jolt));
+  RecordProperty("plain_start_error", std::to_string(plain_jolt));
+  EXPECT_LT(converged_jolt, 0.5 * plain_jolt);
+  std::printf("yaw triangle: gap converged %.4f, one iteration %.4f; start's f_z error %.4f, %.4f m/s^2\n",
+              converged_gap, plain_gap, converged_jolt, plain_jolt);
 }
 
 // The battery's vertical doublet (2 m/s^2, 3 s; 11 s in all) asks for more than the robot can give, and

@@ -197,6 +197,38 @@ TEST(RtiController, TracksAStepInLateralForceAndRecoversFromInjectedFaults) {
   EXPECT_GT(InertialOutput(p, x, VecU::Zero())[1], 0.8);
 }
 
+// PrepareConverged (the closed loop's first plan, docs/online.md, "The first plan"): from rest, with a
+// sustained lateral force ahead, Gauss-Newton iterations until the QP's step in every input is at most
+// first_plan_input_step. The plan it leaves is a fixed point: a second call takes one iteration, whose
+// step is within the tolerance already, and allocates nothing. With first_plan_max_iterations = 1 it is
+// Prepare(x0, reference): the same command follows.
+TEST(RtiController, PrepareConvergedIteratesToAFixedPointOfTheGaussNewtonStep) {
+  const CmsParameters p = ShortHorizon();
+  std::vector<VecY> reference = RestReference(p);
+  for (auto& y : reference) y[1] += 1.0;  // sustained lateral specific force of 1 m/s^2
+  const VecX x = p.x_neutral();
+  SmRtiController controller(p);
+  const int iterations = controller.PrepareConverged(x, reference);
+  EXPECT_GT(iterations, 1);
+  EXPECT_LT(iterations, controller.options().first_plan_max_iterations);  // converged, not capped
+  testing::AllocationGuard guard;
+  EXPECT_EQ(controller.PrepareConverged(x, reference), 1);
+  EXPECT_EQ(guard.allocations(), 0) << guard.Report();
+  EXPECT_EQ(controller.summary().first_plan_sqp_iterations, iterations + 1);
+  EXPECT_EQ(controller.summary().qp_iteration_total, 0);  // the cycles' count, not the first plan's
+
+  RtiOptions one;
+  one.first_plan_max_iterations = 1;
+  SmRtiController single(p, one), plain(p, one);
+  EXPECT_EQ(single.PrepareConverged(x, reference), 1);
+  plain.Prepare(x, reference);
+  const RtiCommand a = single.Feedback(x, reference), b = plain.Feedback(x, reference);
+  EXPECT_EQ((a.increment - b.increment).cwiseAbs().maxCoeff(), 0.0);
+  // The converged plan's first command differs from one iteration's: the iterations moved it.
+  const RtiCommand c = controller.Feedback(x, reference);
+  EXPECT_GT((c.increment - a.increment).cwiseAbs().maxCoeff(), kRoundoffTolerance);
+}
+
 template <typename Controller>
 void CheckNoAllocation() {
   const CmsParameters p = DefaultParameters();  // N = 60 as online

@@ -427,6 +427,50 @@ TEST(TwoPlans, TheSecondPlanStandsInForARefusedQpAndBothRefusedFallBack) {
   EXPECT_EQ(out.rti_status, RtiStatus::kFallback) << "sample " << i;
 }
 
+// The first plan converged before the run (docs/online.md, "The first plan"), with two plans: the
+// plan and its mirror are both converged for sample 0 of the battery's lateral doublet of 4 m/s^2, 1 s
+// (the default, SM), they turn the wrist opposite ways, and the plan kept is the one whose converged
+// objective of eq. (11) is the lower by the exchange's margin (here the mirror).
+TEST(TwoPlans, TheFirstPlanAndItsMirrorAreConvergedAndTheLowerIsKept) {
+  const CmsParameters p = DefaultParameters();
+  const Recording reference = BatterySignal("f_y_doublet_A4_D1.h5", p.sample_time);
+  ASSERT_GT(reference.size(), 0);
+  ControlCycleOptions options;
+  options.alternative.parallel = false;
+  ControlCycle<PlainStageModel> cycle(p, options, p.x_neutral());
+  std::vector<VecY> preview(p.horizon + 1);
+  for (int k = 0; k <= p.horizon; ++k) {
+    const Eigen::Index i = std::min<Eigen::Index>(p.stage_offset(k), reference.size() - 1);
+    preview[k] << reference.specific_force.row(i).transpose(), reference.angular_velocity.row(i).transpose();
+  }
+  cycle.ConvergeNextPlan();
+  cycle.Prepare(&preview);
+  EXPECT_GT(cycle.first_plan_iterations(), 1);
+  EXPECT_GT(cycle.first_mirror_iterations(), 1);
+  ASSERT_TRUE(cycle.controller().prepared_step_accepted());
+  ASSERT_TRUE(cycle.alternative().prepared_step_accepted());
+  // Opposite ways: axis 4's largest excursion on the horizon has opposite signs in the two plans.
+  const auto turn = [](const std::vector<PlainStageModel::State>& x) {
+    double extreme = 0.0;
+    for (const auto& xk : x) {
+      if (std::abs(xk[4] - x[0][4]) > std::abs(extreme)) extreme = xk[4] - x[0][4];
+    }
+    return extreme;
+  };
+  const double kept = turn(cycle.controller().working_states()), other = turn(cycle.alternative().working_states());
+  EXPECT_LT(kept * other, 0.0) << kept << " " << other;
+  const double j_kept = cycle.controller().PlanObjective(preview);
+  const double j_other = cycle.alternative().PlanObjective(preview);
+  if (cycle.first_plan_mirrored()) {
+    EXPECT_LT(j_kept, (1.0 - options.alternative.margin) * j_other);
+  } else {
+    EXPECT_GE(j_other, (1.0 - options.alternative.margin) * j_kept);
+  }
+  EXPECT_TRUE(cycle.first_plan_mirrored());  // measured: the mirror, 3.2 % lower
+  std::printf("first plan %d iterations, mirror %d; objectives kept %.6f, other %.6f; axis 4 turns %.3f, %.3f rad\n",
+              cycle.first_plan_iterations(), cycle.first_mirror_iterations(), j_kept, j_other, kept, other);
+}
+
 // The paper battery's lateral doublet of 2 m/s^2, 3 s, on the 8.64 s horizon of --preset=two_plans (the
 // default's grid with 60 coarse stages): one plan turns the wrist the way that cms_offline's start also
 // finds, and tracks about three times worse than the other way (docs/gap.md, "Two plans"). The second
@@ -484,7 +528,10 @@ TEST(TwoPlans, OnTheLateralDoubletTheSecondPlanFindsTheBetterWayOfTurningTheWris
 // IMU aligned by its delays, as cms_gap_study measures); with ten the lead is not taken and the motion is
 // one plan's (docs/gap.md, "The exchange's confirmations"). With x0 taking the second plan's own
 // vibration state after the exchange (what AfterAnExchangeTheVibrationStateIsTheRobots rules out) the
-// exchanged run tracked 11 % worse than one plan.
+// exchanged run tracked 11 % worse than one plan. The runs start as plain RTI (the first plan one
+// iteration from rest, rti.first_plan_max_iterations = 1): converged before the run, the first plan and
+// its mirror are compared converged and the mirror is taken at the start (docs/online.md, "The first
+// plan"), and no start on the mirror way is left to dip.
 TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
   CmsParameters p = DefaultParameters();
   p.coarse_stages = 60;
@@ -498,6 +545,7 @@ TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
     options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
     options.cycle.alternative.enabled = two_plans;
     options.cycle.alternative.confirmations = confirmations;
+    options.rti.first_plan_max_iterations = 1;
     const Trajectory run = RunClosedLoop(p, reference, options, summary);
     const PlantSimulator plant(p, options.plant, p.x_neutral());
     return MeanOutputCost(p, ImuAlignedWithReference(run, plant.delay_samples()), OutputSource::kMeasured);
@@ -529,7 +577,10 @@ TEST(TwoPlans, ASmallLeadRightAfterAStartIsNotTaken) {
 // level of runs without an exchange (RMS 0.0009 m/s^2 on f_y here; 0.0005-0.001 on the study's runs
 // without one). With x0's vibration state from the plan taken (and the second plan stepped from its own)
 // this run's f_y differed by 0.020 RMS and f_z by 0.014, decaying over 5 s with the arm's mode, and the
-// lane change at 60 km/h tracked 4 % worse (docs/gap.md, "One plan on every reference").
+// lane change at 60 km/h tracked 4 % worse (docs/gap.md, "One plan on every reference"). The run starts
+// as plain RTI (rti.first_plan_max_iterations = 1), which exchanges the plans while the robot moves;
+// converged before the run, the two ways are compared at rest and the mirror is taken before the first
+// command, where both plans have the same vibration state.
 TEST(TwoPlans, AfterAnExchangeTheVibrationStateIsTheRobots) {
   constexpr double kModelMismatchBound = 0.003;  // [m/s^2], RMS of IMU - model output, each f channel
   const CmsParameters p = DefaultParameters();
@@ -538,6 +589,7 @@ TEST(TwoPlans, AfterAnExchangeTheVibrationStateIsTheRobots) {
   ClosedLoopOptions options;  // the default's two plans
   ASSERT_TRUE(options.cycle.alternative.enabled);
   options.cycle.alternative.parallel = false;  // the same commands, independent of the load
+  options.rti.first_plan_max_iterations = 1;
   options.model = ControllerModel::kAm;
   options.plant.kind = PlantKind::kVibration;
   options.plant.imu_force_noise = options.plant.imu_rate_noise = 0.0;
