@@ -219,9 +219,15 @@ Trajectory Run(const CmsParameters& params, const Recording& reference,
   out.numeric_attributes["max_limit_violation"] = max_violation;
   out.numeric_attributes["first_plan_sqp_iterations"] = static_cast<double>(cycle.first_plan_iterations());
   out.numeric_attributes["first_plan_time_s"] = first_plan_time;
+  if (!std::isnan(cycle.first_plan_objective())) {
+    out.numeric_attributes["first_plan_objective"] = cycle.first_plan_objective();
+  }
   if (cycle_options.alternative.enabled) {
     out.numeric_attributes["first_mirror_sqp_iterations"] = static_cast<double>(cycle.first_mirror_iterations());
     out.numeric_attributes["first_plan_mirrored"] = cycle.first_plan_mirrored() ? 1.0 : 0.0;
+    if (!std::isnan(cycle.first_mirror_objective())) {
+      out.numeric_attributes["first_mirror_objective"] = cycle.first_mirror_objective();
+    }
   }
   if (cycle_options.alternative.enabled) {
     out.numeric_attributes["alternative_swaps"] = static_cast<double>(cycle.alternative_swaps());

@@ -288,7 +288,11 @@ void ControlCycle<Model>::Prepare(const std::vector<VecY>* preview) {
     bool two_plans = cueing && options_.alternative.enabled && BeginAlternative(*preview);
     if (converge_next_plan_) {
       converge_next_plan_ = false;
+      first_mirror_iterations_ = 0;
+      first_plan_mirrored_ = false;
+      first_plan_objective_ = first_mirror_objective_ = std::numeric_limits<double>::quiet_NaN();
       first_plan_iterations_ = controller_.PrepareConverged(kalman_.state(), cueing ? *preview : rest_preview_);
+      if (cueing && controller_.prepared_step_accepted()) first_plan_objective_ = controller_.PlanObjective(*preview);
       if (cueing && options_.alternative.enabled && !two_plans && first_plan_iterations_ > 0) {
         ConvergeMirrorAndChoose(*preview);
       }
@@ -406,8 +410,10 @@ void ControlCycle<Model>::ConvergeMirrorAndChoose(const std::vector<VecY>& previ
   if (alternative_.tracking_mode() != TrackingMode::kOutput) alternative_.SetTrackingMode(TrackingMode::kOutput);
   alternative_.mutable_state_reference() = controller_.mutable_state_reference();
   first_mirror_iterations_ = alternative_.PrepareConverged(kalman_.state(), preview);
-  if (first_mirror_iterations_ > 0 && alternative_.prepared_step_accepted() &&
-      alternative_.PlanObjective(preview) < (1.0 - options_.alternative.margin) * controller_.PlanObjective(preview)) {
+  if (first_mirror_iterations_ > 0 && alternative_.prepared_step_accepted()) {
+    first_mirror_objective_ = alternative_.PlanObjective(preview);
+  }
+  if (first_mirror_objective_ < (1.0 - options_.alternative.margin) * first_plan_objective_) {
     controller_.SwapPlanWith(alternative_);
     first_plan_mirrored_ = true;
   }

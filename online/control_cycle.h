@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <chrono>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -186,6 +187,10 @@ class ControlCycle {
   int first_plan_iterations() const { return first_plan_iterations_; }
   int first_mirror_iterations() const { return first_mirror_iterations_; }
   bool first_plan_mirrored() const { return first_plan_mirrored_; }
+  // The objectives of eq. (11) of the two converged ways for sample 0, before the choice: the plan
+  // converged from the rest plan, and its mirror (NaN where none was converged).
+  double first_plan_objective() const { return first_plan_objective_; }
+  double first_mirror_objective() const { return first_mirror_objective_; }
   CycleOutput Step(const CycleInput& input);
 
   // Supervisor events from outside the cycle (allocation-free).
@@ -259,6 +264,8 @@ class ControlCycle {
   int first_plan_iterations_ = 0;
   int first_mirror_iterations_ = 0;
   bool first_plan_mirrored_ = false;
+  double first_plan_objective_ = std::numeric_limits<double>::quiet_NaN();
+  double first_mirror_objective_ = std::numeric_limits<double>::quiet_NaN();
   bool alternative_retry_ = false;            // parallel: a late job ran on at the preparation's start
   double pending_j_plan_ = 0.0;               // the plan's objective for that comparison
   bool alternative_step_deferred_ = false;   // Step() kept its step for the next preparation:

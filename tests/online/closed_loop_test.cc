@@ -169,6 +169,9 @@ TEST(ClosedLoop, AConvergedFirstPlanFollowsAWeakYawTriangleFromTheFirstSample) {
   EXPECT_GT(plain_gap, converged_gap + kPlainExcess);
   EXPECT_GT(converged.numeric_attributes.at("first_plan_sqp_iterations"), 1.0);
   EXPECT_EQ(plain.numeric_attributes.at("first_plan_sqp_iterations"), 1.0);
+  // The run file reports the first plan's objective of eq. (11): the converged plan's is the lower.
+  EXPECT_LT(converged.numeric_attributes.at("first_plan_objective"),
+            plain.numeric_attributes.at("first_plan_objective"));
   // The largest vertical specific-force error of the start (the reference is at rest there).
   const auto start_error = [&](const Trajectory& run) {
     return (run.y_model.topRows(kStartSamples).col(2) - run.y_reference.topRows(kStartSamples).col(2))

@@ -467,6 +467,10 @@ TEST(TwoPlans, TheFirstPlanAndItsMirrorAreConvergedAndTheLowerIsKept) {
     EXPECT_GE(j_other, (1.0 - options.alternative.margin) * j_kept);
   }
   EXPECT_TRUE(cycle.first_plan_mirrored());  // measured: the mirror, 3.2 % lower
+  // The objectives the choice compared are reported as they were before it: the plan converged from
+  // the rest plan, and its mirror.
+  EXPECT_EQ(cycle.first_plan_mirrored() ? j_other : j_kept, cycle.first_plan_objective());
+  EXPECT_EQ(cycle.first_plan_mirrored() ? j_kept : j_other, cycle.first_mirror_objective());
   std::printf("first plan %d iterations, mirror %d; objectives kept %.6f, other %.6f; axis 4 turns %.3f, %.3f rad\n",
               cycle.first_plan_iterations(), cycle.first_mirror_iterations(), j_kept, j_other, kept, other);
 }
