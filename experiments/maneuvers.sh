@@ -10,6 +10,8 @@
 #                                      battery's, durations of 1.5 and 2.5 s (built into OUT_DIR/refs/second
 #                                      once) and the lane change at 55, 75 and 95 km/h ("A second set of
 #                                      maneuvers not in the tests")
+#   lowspeed4_references OUT_DIR BIN   the double lane change at 30, 35, 42 and 48 km/h ("Lane changes at
+#                                      30-48 km/h"; built in memory, nothing written)
 # Each prints the comma-separated --references of cms_gap_study.
 
 battery55_references() {
@@ -49,4 +51,8 @@ second16_references() {
     omega_x:triangle_doublet:0.25:2.5 omega_y:triangle:0.25:2.5 omega_y:triangle_doublet:0.2:1.5 \
     omega_z:triangle:0.6:2.5 omega_z:triangle_doublet:0.6:1.5 omega_z:triangle_doublet:0.9:2.5)
   echo "${list}dlc:55,dlc:75,dlc:95"
+}
+
+lowspeed4_references() {
+  echo "dlc:30,dlc:35,dlc:42,dlc:48"
 }
