@@ -12,8 +12,8 @@
 # The study's eight references of the table's last row: bash experiments/gap_study.sh OUT --variants=default
 # (add --first_plan_max_iterations=1 for the plain start), their gaps against cms_offline's optimum.
 # Needs a build (bash scripts/setup.sh). The 12 ms optima are solved once and kept in OUT_DIR/yardsticks
-# (most of the time: several hours for all four sets on 2 cores; lowspeed4 alone about 15 min). The gaps do
-# not depend on the load (both plans on one thread).
+# (most of the time; on 2 cores lowspeed4 took 10 min, fresh12 and second16 15 min each, battery55 was
+# not timed). The gaps do not depend on the load (both plans on one thread).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out/gap_first_plan}
