@@ -259,7 +259,7 @@ class RtiController {
   RtiCommand Apply(bool accepted, const State& x0_estimate, const VecU& du0);
   void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
   // Prepare(x0_axes_predicted, reference) with up to max_iterations Gauss-Newton iterations, a further
-  // one only while the preparation with one more as long as the last stays within budget_s, ending
+  // one only while the time so far plus the last iteration's stays within budget_s, ending
   // early once the QP's step in every input is at most input_step (< 0: never). Returns the
   // iterations taken (0 if no QP was solved).
   // *last_qp_iterations (if not null): the QP iterations of the last solve alone.

@@ -18,23 +18,7 @@ import sys
 import h5py
 import numpy as np
 
-
-def read_config(path, keys):
-    """The numeric vectors of `keys` in a config file; exits 2 naming the file if one is missing."""
-    values = {}
-    with open(path) as f:
-        for line in f:
-            line = line.split("#", 1)[0].strip()
-            if "=" not in line:
-                continue
-            key, value = (part.strip() for part in line.split("=", 1))
-            if key in keys:
-                values[key] = np.array([float(x) for x in value.split(",")])
-    missing = [k for k in keys if k not in values]
-    if missing:
-        print(f"braking_check: {path}: no key {', '.join(missing)}", file=sys.stderr)
-        sys.exit(2)
-    return values
+from cms_config import read_config
 
 
 def braking_velocity_discrete(d, u_max, ts):
@@ -67,7 +51,7 @@ def main():
     parser.add_argument("--tolerance", type=float, default=1e-6, help="excess counted [m/s^2 or rad/s^2]")
     parser.add_argument("files", nargs="+")
     args = parser.parse_args()
-    config = read_config(args.config, ("sample_time", "q_min", "q_max", "v_max", "u_max"))
+    config = read_config(args.config, ("sample_time", "q_min", "q_max", "v_max", "u_max"), "braking_check")
     ts = float(config["sample_time"][0])
     limits = (config["q_min"], config["q_max"], config["v_max"], config["u_max"])
     counts = {"discrete": 0, "continuous": 0}

@@ -25,25 +25,10 @@ import os
 import sys
 
 import h5py
-import numpy as np
+
+from cms_config import read_config
 
 CONVERGED = ("solved", "acceptable")
-
-
-def read_config(path):
-    """The comma-separated numeric keys of a config file (key = a, b, c  # comment)."""
-    values = {}
-    with open(path) as f:
-        for line in f:
-            line = line.split("#", 1)[0].strip()
-            if "=" not in line:
-                continue
-            key, value = (part.strip() for part in line.split("=", 1))
-            try:
-                values[key] = np.array([float(v) for v in value.split(",")])
-            except ValueError:
-                pass
-    return values
 
 
 def costs(f, n, w):
@@ -68,10 +53,7 @@ def main():
     parser.add_argument("yardstick_dir")
     parser.add_argument("out_csv")
     args = parser.parse_args()
-    w = read_config(args.config)
-    for key in ("w_y", "w_q", "w_v", "w_u", "q_neutral"):
-        if key not in w:
-            sys.exit(f"{args.config}: no key {key}")
+    w = read_config(args.config, ("w_y", "w_q", "w_v", "w_u", "q_neutral"), "gap_against_optima")
     prefix = args.variant + "_"
     rows = []
     for path in sorted(glob.glob(os.path.join(args.runs_dir, prefix + "*.h5"))):
