@@ -1,8 +1,8 @@
 // scripts/cms_report.py on small hand-made files of every kind (its figures and index page, the same bytes
 // for the same input, exit 2 on bad files, its Table II copy against core/parameters.cc),
-// scripts/braking_check.py on a stop onto a limit, and cms_table5's
-// quick mode (every row computed, the noise floor near the plant's noise level, the runs it writes drawn by
-// cms_report).
+// scripts/braking_check.py on a stop onto a limit, scripts/preview_start.py on hand-made files, and
+// cms_table5's quick mode (every row computed, the noise floor near the plant's noise level, the runs it
+// writes drawn by cms_report).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -260,6 +260,80 @@ TEST(BrakingCheck, AStopOntoALimitPassesTheDiscreteBoundButNotTheContinuousOne) 
   EXPECT_NE(r.output.find("discrete: 0 commands refused"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("continuous: 0 commands refused"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("discrete stop 0 of 1, continuous distance 1 of 1"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+// preview_start.py: the reference of a run and its first 8.64 s, then a 12 ms optimum of that preview
+// as a warm start on the default's 48 ms grid over the whole reference: every fourth sample of the
+// optimum up to the preview's end, at rest after it; a 48 ms optimum is refused.
+TEST(PreviewStart, TheWarmStartIsThePreviewsOptimumOnTheControllersGridAndRestsAfterIt) {
+  const CmsParameters p = DefaultParameters();
+  const double ts = p.sample_time;
+  constexpr int kSamples = 1000, kPreviewSamples = 720, kStageSteps = 4;
+  const auto trajectory = [&](int n, unsigned seed) {
+    std::srand(seed);
+    Trajectory t;
+    t.model = "SM";
+    t.stage_time = ts;
+    t.status = "solved";
+    t.time = Eigen::VectorXd::LinSpaced(n, 0.0, (n - 1) * ts);
+    t.q = Eigen::MatrixXd::Random(n, kNumAxes);
+    t.v = Eigen::MatrixXd::Random(n, kNumAxes);
+    t.u = Eigen::MatrixXd::Random(n, kNumAxes);
+    t.y_reference = Eigen::MatrixXd::Random(n, kNy);
+    t.y_model = Eigen::MatrixXd::Random(n, kNy);
+    t.numeric_attributes["sample_time"] = ts;
+    t.numeric_attributes["stage_steps"] = 1.0;
+    return t;
+  };
+  const std::string dir = ScratchDir("preview_start");
+  const Trajectory run = trajectory(kSamples, 7);
+  WriteTrajectory(run, dir + "/run.h5");
+  const std::string script = std::string("'") + CMS_PREVIEW_START_SCRIPT + "' ";
+  CommandResult r = testing::RunProgram(
+      kPython, script + "reference '" + dir + "/run.h5' '" + dir + "/ref.h5' '" + dir + "/preview.h5'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Recording ref = ReadRecording(dir + "/ref.h5"), preview = ReadRecording(dir + "/preview.h5");
+  ASSERT_EQ(ref.time.size(), kSamples);
+  ASSERT_EQ(preview.time.size(), kPreviewSamples + 1);
+  EXPECT_EQ(ref.sample_time, ts);
+  EXPECT_EQ(ref.specific_force, run.y_reference.leftCols<3>());
+  EXPECT_EQ(ref.angular_velocity, run.y_reference.rightCols<3>());
+  EXPECT_EQ(preview.specific_force, run.y_reference.topLeftCorner(kPreviewSamples + 1, 3));
+
+  // The optimum covers the preview and its hold, as cms_offline --end_hold writes it.
+  const Trajectory optimum = trajectory(kPreviewSamples + 1 + 100, 11);
+  WriteTrajectory(optimum, dir + "/optimum.h5");
+  r = testing::RunProgram(kPython, script + "warm_start '" + dir + "/optimum.h5' '" + dir + "/ref.h5' '" + dir +
+                                       "/warm.h5'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Trajectory warm = ReadTrajectory(dir + "/warm.h5");
+  const int rows = (kSamples + kStageSteps - 1) / kStageSteps;
+  ASSERT_EQ(warm.time.size(), rows);
+  EXPECT_DOUBLE_EQ(warm.stage_time, kStageSteps * ts);
+  EXPECT_NEAR(warm.time[rows - 1], (rows - 1) * kStageSteps * ts, 1e-12);
+  for (int k = 0; k < rows; ++k) {
+    const int sample = k * kStageSteps;
+    if (sample <= kPreviewSamples) {
+      EXPECT_EQ(warm.q.row(k), optimum.q.row(sample)) << "row " << k;
+      EXPECT_EQ(warm.v.row(k), optimum.v.row(sample)) << "row " << k;
+      EXPECT_EQ(warm.u.row(k), optimum.u.row(sample)) << "row " << k;
+    } else {
+      EXPECT_EQ(warm.q.row(k), optimum.q.row(kPreviewSamples)) << "row " << k;
+      EXPECT_TRUE(warm.v.row(k).isZero()) << "row " << k;
+      EXPECT_TRUE(warm.u.row(k).isZero()) << "row " << k;
+    }
+  }
+
+  // A 48 ms optimum is not what the warm start's rows assume.
+  Trajectory coarse = optimum;
+  coarse.numeric_attributes["stage_steps"] = 4.0;
+  WriteTrajectory(coarse, dir + "/coarse.h5");
+  r = testing::RunProgram(kPython, script + "warm_start '" + dir + "/coarse.h5' '" + dir + "/ref.h5' '" + dir +
+                                       "/bad.h5'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("12 ms stages"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/bad.h5"));
   fs::remove_all(dir);
 }
 
