@@ -23,7 +23,7 @@ std::string PresetConfigText(const std::string& name) {
            "levenberg_marquardt = 0.3\n"
            "rti.advanced_step = 1\n"
            "rti.max_sqp_iterations = 1\n"
-           "rti.first_plan_max_iterations = 200\n";
+           "rti.first_plan_max_iterations = 1000\n";
   };
   // Two plans on 8.64 s: 48 x 12 ms, 48 x 48 ms, 60 x 96 ms and the second plan on the wrist's mirror
   // way, prepared on the second core, with beta = 0.01 while it is the second (docs/gap.md, "Two plans",

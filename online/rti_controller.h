@@ -70,7 +70,7 @@ struct RtiOptions {
   // first_plan_max_iterations, without a time budget. The cycles after it take max_sqp_iterations
   // each. 1: the first plan is one iteration from the working trajectory, as every other
   // (docs/online.md, "The first plan").
-  int first_plan_max_iterations = 200;
+  int first_plan_max_iterations = 1000;
   double first_plan_input_step = 1e-4;
   // Fault injection for tests of the deadline-aware loop (a slow machine): every Gauss-Newton iteration
   // of the preparation lasts at least this long (busy wait). 0 in operation.
