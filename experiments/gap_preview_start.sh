@@ -37,8 +37,17 @@ one() {
   w=$out/work/${ref}_$model
   ln -sf "$(realpath "$run")" "$out/runs_base/"
   /usr/bin/python3 scripts/preview_start.py reference "$run" "${w}_reference.h5" "${w}_preview.h5"
+  # cms_offline exits 1 when Ipopt did not converge (the file is still written: used as it is, and
+  # said so), 2 on bad input (no file: this maneuver fails).
+  local rc=0
   "$bin/cms_offline" --reference="${w}_preview.h5" --out="${w}_preview_optimum.h5" --model="$lower" \
-    --stage_steps=1 --end_hold=10 --quiet "${offline_flags[@]}" > "${w}_offline.log" 2>&1 || true
+    --stage_steps=1 --end_hold=10 --quiet "${offline_flags[@]}" > "${w}_offline.log" 2>&1 || rc=$?
+  if [ "$rc" -eq 1 ]; then
+    echo "gap_preview_start.sh: ${ref} ${model}: the preview's optimum did not converge (${w}_offline.log); used as it is" >&2
+  elif [ "$rc" -ne 0 ]; then
+    echo "gap_preview_start.sh: ${ref} ${model}: cms_offline failed with exit $rc (${w}_offline.log)" >&2
+    return 1
+  fi
   /usr/bin/python3 scripts/preview_start.py warm_start "${w}_preview_optimum.h5" "${w}_reference.h5" "${w}_warm_start.h5"
   "$bin/cms_online" --reference="${w}_reference.h5" --model="$lower" \
     --plant="$(echo "$plant" | tr '[:upper:]' '[:lower:]')" --warm_start="${w}_warm_start.h5" \
