@@ -106,6 +106,12 @@ void ApplyControlCycleConfig(ConfigFile& config, ControlCycleOptions* options) {
     }
     options->rti.first_plan_input_step = v;
   }
+  const std::string first_stall = "rti.first_plan_objective_stall";
+  if (config.Has(first_stall)) {
+    const double v = config.TakeScalar(first_stall);
+    if (!std::isfinite(v)) throw ConfigError(config.Where(first_stall) + ": key '" + first_stall + "' must be finite");
+    options->rti.first_plan_objective_stall = v;
+  }
   const std::string warm = "rti.qp_warm_start";
   if (config.Has(warm)) {
     const double v = config.TakeScalar(warm);

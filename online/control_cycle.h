@@ -120,6 +120,7 @@ struct ControlCycleOptions {
 // rti.brake_deceleration_fraction, rti.state_tracking_w_q (8), rti.state_tracking_w_v (8),
 // rti.command_resolution (8), rti.advanced_step (0: FeedbackPhase::kQp, 1: kPredictor),
 // rti.max_sqp_iterations, rti.preparation_budget (s), rti.injected_iteration_delay (s, tests: a slow machine),
+// rti.first_plan_max_iterations, rti.first_plan_input_step, rti.first_plan_objective_stall,
 // rti.qp_warm_start (0 cold, 1 primal, 2 primal-dual),
 // qp_dump.min_interval, qp_dump.max_files, alternative_plan.enabled (0 or 1), alternative_plan.parallel
 // (0 or 1), alternative_plan.wait_for_distinct_mirror (0 or 1), alternative_plan.margin

@@ -53,8 +53,12 @@ bool RtiOptions::IsValid(std::string* why) const {
     if (why) *why = "max_sqp_iterations must be >= 1 and preparation_budget_s finite and >= 0";
     return false;
   }
-  if (first_plan_max_iterations < 1 || !(first_plan_input_step >= 0.0) || !std::isfinite(first_plan_input_step)) {
-    if (why) *why = "first_plan_max_iterations must be >= 1 and first_plan_input_step finite and >= 0";
+  if (first_plan_max_iterations < 1 || !(first_plan_input_step >= 0.0) || !std::isfinite(first_plan_input_step) ||
+      !std::isfinite(first_plan_objective_stall)) {
+    if (why) {
+      *why = "first_plan_max_iterations must be >= 1, first_plan_input_step finite and >= 0 and "
+             "first_plan_objective_stall finite";
+    }
     return false;
   }
   if (!(injected_iteration_delay_s >= 0.0 && injected_iteration_delay_s <= 1.0)) {
@@ -480,7 +484,7 @@ void RtiController<Model>::WaitInjectedDelay(Clock::time_point since) const {
 template <typename Model>
 void RtiController<Model>::Prepare(const VecX& x0_axes_predicted, const std::vector<VecY>& reference) {
   PrepareIterations(x0_axes_predicted, reference, options_.max_sqp_iterations, options_.preparation_budget_s,
-                    /*input_step=*/-1.0);
+                    /*input_step=*/-1.0, /*objective_stall=*/-1.0);
 }
 
 template <typename Model>
@@ -488,7 +492,8 @@ int RtiController<Model>::PrepareConverged(const VecX& x0_axes_predicted, const 
   int last_qp_iterations = 0;
   const int iterations =
       PrepareIterations(x0_axes_predicted, reference, options_.first_plan_max_iterations,
-                        std::numeric_limits<double>::infinity(), options_.first_plan_input_step, &last_qp_iterations);
+                        std::numeric_limits<double>::infinity(), options_.first_plan_input_step,
+                        options_.first_plan_objective_stall, &last_qp_iterations);
   if (iterations > 0) {
     // Counted apart: the steps' mean QP iterations stay those of the cycles.
     summary_.first_plan_sqp_iterations += iterations;
@@ -508,7 +513,7 @@ double RtiController<Model>::LargestInputStep() const {
 template <typename Model>
 int RtiController<Model>::PrepareIterations(const VecX& x0_axes_predicted, const std::vector<VecY>& reference,
                                             int max_iterations, double budget_s, double input_step,
-                                            int* last_qp_iterations) {
+                                            double objective_stall, int* last_qp_iterations) {
   const auto start = Clock::now();
   Prepare();
   predictor_usable_ = true;
@@ -522,8 +527,16 @@ int RtiController<Model>::PrepareIterations(const VecX& x0_axes_predicted, const
   int qp_iterations = last_.qp_iterations;
   if (last_qp_iterations != nullptr) *last_qp_iterations = last_.qp_iterations;
   double last_iteration_s = Seconds(iteration_start);
+  // J_{i-2}, J_{i-1}, J_i: the objective after the last three steps (objective_stall >= 0 only).
+  const double kNone = std::numeric_limits<double>::quiet_NaN();
+  double j_before_last = kNone, j_last = kNone;
+  double j = objective_stall >= 0.0 ? Objective(reference, predicted_accepted_) : kNone;
+  const auto stalled = [&] {
+    return objective_stall >= 0.0 && std::abs(j - j_before_last) <= objective_stall * std::abs(j_before_last) &&
+           j <= j_last;
+  };
   while (predicted_accepted_ && iterations < max_iterations && Seconds(start) + last_iteration_s <= budget_s &&
-         !(input_step >= 0.0 && LargestInputStep() <= input_step)) {
+         !(input_step >= 0.0 && LargestInputStep() <= input_step) && !stalled()) {
     // A further Gauss-Newton iteration for the same predicted state: take the step, linearise there,
     // solve again. Its increments are relative to the new working trajectory.
     const auto next_start = Clock::now();
@@ -543,6 +556,11 @@ int RtiController<Model>::PrepareIterations(const VecX& x0_axes_predicted, const
     WaitInjectedDelay(next_start);
     last_iteration_s = Seconds(next_start);
     ++iterations;
+    if (objective_stall >= 0.0) {
+      j_before_last = j_last;
+      j_last = j;
+      j = Objective(reference, predicted_accepted_);
+    }
   }
   last_.qp_iterations = qp_iterations;
   last_.sqp_iterations = iterations;
@@ -659,7 +677,11 @@ void RtiController<Model>::SwapPlanWith(RtiController& other) {
 
 template <typename Model>
 double RtiController<Model>::PlanObjective(const std::vector<VecY>& reference) const {
-  const bool step = prepared_step_accepted();
+  return Objective(reference, prepared_step_accepted());
+}
+
+template <typename Model>
+double RtiController<Model>::Objective(const std::vector<VecY>& reference, bool step) const {
   const double horizon_samples = params_.stage_offset(N_);
   const VecY wy2 = w_y_.cwiseAbs2();
   VecX wx2;

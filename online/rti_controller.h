@@ -72,6 +72,10 @@ struct RtiOptions {
   // (docs/online.md, "The first plan").
   int first_plan_max_iterations = 1000;
   double first_plan_input_step = 1e-4;
+  // ... or once the plan's objective of eq. (11) after the step, J_i, is within this fraction of
+  // J_{i-2} and not above J_{i-1}: Gauss-Newton has stalled, or alternates between two iterates (a
+  // 2-cycle, where the input step stays large), and stops on the lower one. < 0: never.
+  double first_plan_objective_stall = 1e-9;
   // Fault injection for tests of the deadline-aware loop (a slow machine): every Gauss-Newton iteration
   // of the preparation lasts at least this long (busy wait). 0 in operation.
   double injected_iteration_delay_s = 0.0;
@@ -260,12 +264,15 @@ class RtiController {
   void WaitInjectedDelay(std::chrono::steady_clock::time_point since) const;
   // Prepare(x0_axes_predicted, reference) with up to max_iterations Gauss-Newton iterations, a further
   // one only while the time so far plus the last iteration's stays within budget_s, ending
-  // early once the QP's step in every input is at most input_step (< 0: never). Returns the
+  // early once the QP's step in every input is at most input_step (< 0: never) or the objective has
+  // stalled by objective_stall (RtiOptions::first_plan_objective_stall; < 0: never). Returns the
   // iterations taken (0 if no QP was solved).
   // *last_qp_iterations (if not null): the QP iterations of the last solve alone.
   int PrepareIterations(const VecX& x0_axes_predicted, const std::vector<VecY>& reference,
-                        int max_iterations, double budget_s, double input_step,
+                        int max_iterations, double budget_s, double input_step, double objective_stall,
                         int* last_qp_iterations = nullptr);
+  // PlanObjective's sum for the working trajectory, plus the last QP's step if `step`.
+  double Objective(const std::vector<VecY>& reference, bool step) const;
   // The largest input increment of the last solved QP, max_k |du_k|_inf.
   double LargestInputStep() const;
   // Prepare()'s state bounds, relaxed where x0 cannot reach them (SolveQp): those of the nodes closer

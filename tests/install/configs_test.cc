@@ -126,6 +126,8 @@ std::string Differences(const ConfigState& a, const ConfigState& b) {
   Compare("rti.preparation_budget", c.rti.preparation_budget_s, e.rti.preparation_budget_s, &d);
   Compare("rti.first_plan_max_iterations", c.rti.first_plan_max_iterations, e.rti.first_plan_max_iterations, &d);
   Compare("rti.first_plan_input_step", c.rti.first_plan_input_step, e.rti.first_plan_input_step, &d);
+  Compare("rti.first_plan_objective_stall", c.rti.first_plan_objective_stall, e.rti.first_plan_objective_stall,
+          &d);
   Compare("rti.injected_iteration_delay", c.rti.injected_iteration_delay_s, e.rti.injected_iteration_delay_s, &d);
   Compare("rti.qp.warm_start", c.rti.qp.warm_start, e.rti.qp.warm_start, &d);
   CompareMatrix("kalman.process_noise_q", c.kalman.process_noise_q, e.kalman.process_noise_q, &d);

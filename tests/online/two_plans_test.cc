@@ -20,6 +20,7 @@
 #include "core/kinematics.h"
 #include "online/qp/riccati_ipm_solver.h"
 #include "io/synthetic.h"
+#include "io/vehicle_maneuver.h"
 #include "online/closed_loop.h"
 #include "online/control_cycle.h"
 #include "online/plant.h"
@@ -473,6 +474,59 @@ TEST(TwoPlans, TheFirstPlanAndItsMirrorAreConvergedAndTheLowerIsKept) {
   EXPECT_EQ(cycle.first_plan_mirrored() ? j_kept : j_other, cycle.first_mirror_objective());
   std::printf("first plan %d iterations, mirror %d; objectives kept %.6f, other %.6f; axis 4 turns %.3f, %.3f rad\n",
               cycle.first_plan_iterations(), cycle.first_mirror_iterations(), j_kept, j_other, kept, other);
+}
+
+// The first plan's Gauss-Newton iterations can end in a 2-cycle: two iterates in turn, the QP's step
+// between them never below rti.first_plan_input_step. On the double lane change at 60 km/h (SM, the
+// default) the plan's mirror does (objectives of eq. (11) 0.388029 and 0.388156, a step of 0.25 rad/s^2
+// in axis 3's input on a coarse stage). rti.first_plan_objective_stall ends the iterations there, on the
+// lower of the two, instead of at the cap on whichever the cap's parity gives; the plan itself, whose
+// steps fall below the input step first, is the same either way.
+TEST(TwoPlans, AMirrorInATwoCycleStopsOnTheLowerIterateBeforeTheCap) {
+  const CmsParameters p = DefaultParameters();
+  DoubleLaneChangeOptions lane_change;
+  lane_change.speed_kmh = 60.0;
+  lane_change.sample_time = p.sample_time;
+  const Recording reference = MakeDoubleLaneChange(lane_change);
+  std::vector<VecY> preview(p.horizon + 1);
+  for (int k = 0; k <= p.horizon; ++k) {
+    const Eigen::Index i = std::min<Eigen::Index>(p.stage_offset(k), reference.size() - 1);
+    preview[k] << reference.specific_force.row(i).transpose(), reference.angular_velocity.row(i).transpose();
+  }
+  ControlCycleOptions until_cap;
+  ConfigFile keys = ConfigFile::Parse("rti.first_plan_objective_stall = -1\n", "test");  // < 0: never
+  ApplyControlCycleConfig(keys, &until_cap);
+  keys.CheckAllUsed();
+  EXPECT_EQ(until_cap.rti.first_plan_objective_stall, -1.0);
+  until_cap.alternative.parallel = false;
+  RtiOptions not_finite;
+  not_finite.first_plan_objective_stall = std::numeric_limits<double>::quiet_NaN();
+  std::string why;
+  EXPECT_FALSE(not_finite.IsValid(&why));
+  EXPECT_NE(why.find("first_plan_objective_stall"), std::string::npos) << why;
+  ControlCycleOptions options;
+  options.alternative.parallel = false;
+  ControlCycle<PlainStageModel> capped(p, until_cap, p.x_neutral()), stalled(p, options, p.x_neutral());
+  for (ControlCycle<PlainStageModel>* cycle : {&capped, &stalled}) {
+    cycle->ConvergeNextPlan();
+    cycle->Prepare(&preview);
+    ASSERT_TRUE(cycle->controller().prepared_step_accepted());
+  }
+  const int cap = options.rti.first_plan_max_iterations;
+  EXPECT_LT(capped.first_plan_iterations(), cap);
+  EXPECT_EQ(stalled.first_plan_iterations(), capped.first_plan_iterations());
+  EXPECT_EQ(stalled.first_plan_objective(), capped.first_plan_objective());
+  EXPECT_EQ(capped.first_mirror_iterations(), cap);  // never meets the input step
+  EXPECT_LT(stalled.first_mirror_iterations(), cap / 2);
+  // The same 2-cycle (its two objectives differ by 3.3e-4 of either), and the lower of its two.
+  const double j_capped = capped.first_mirror_objective(), j_stalled = stalled.first_mirror_objective();
+  EXPECT_NEAR(j_stalled, j_capped, 1e-3 * j_capped);
+  EXPECT_LE(j_stalled, j_capped);
+  EXPECT_TRUE(capped.first_plan_mirrored());
+  EXPECT_TRUE(stalled.first_plan_mirrored());
+  EXPECT_EQ(stalled.controller().PlanObjective(preview), j_stalled);
+  std::printf("mirror: %d iterations, objective %.6f (to the cap: %d, %.6f)\n", stalled.first_mirror_iterations(),
+              j_stalled, capped.first_mirror_iterations(), j_capped);
 }
 
 // The paper battery's lateral doublet of 2 m/s^2, 3 s, on the 8.64 s horizon of --preset=two_plans (the
