@@ -1,6 +1,7 @@
 // scripts/cms_report.py on small hand-made files of every kind (its figures and index page, the same bytes
 // for the same input, exit 2 on bad files, its Table II copy against core/parameters.cc),
-// scripts/braking_check.py on a stop onto a limit, scripts/preview_start.py on hand-made files, and
+// scripts/braking_check.py on a stop onto a limit, scripts/preview_start.py and scripts/wrist_way.py on
+// hand-made files, and
 // cms_table5's quick mode (every row computed, the noise floor near the plant's noise level, the runs it
 // writes drawn by cms_report).
 #include <gtest/gtest.h>
@@ -391,6 +392,61 @@ TEST(GapTable, StageCostGapCountsTheWholeStageCost) {
   r = testing::RunProgram(kPython, script + "--gap=stage_cost_gap '" + dir + "/b.csv'");
   EXPECT_NE(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("no 'stage_cost_gap' column"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
+// wrist_way.py on three hand-made runs against one optimum whose wrist A4 turns at -0.3 rad/s: the run
+// turning the other way, the run 0.1 rad ahead of it and the run on its path are told apart; the gap
+// and the share of the excess error in the first 2 s are those of the constant errors put in; a run
+// without an optimum exits 2 naming the file it looked for.
+TEST(WristWay, TellsTheOtherWayAnEarlyTurnAndTheOptimumsPathApart) {
+  const CmsParameters p = DefaultParameters();
+  const double ts = p.sample_time;
+  constexpr int kSamples = 500, kErrorSamples = 250, kWristAxis = 4;
+  constexpr double kRate = -0.3;  // [rad/s] the optimum's turn
+  const auto trajectory = [&](double rate, double offset, double early_error, double late_error) {
+    Trajectory t;
+    t.model = "SM";
+    t.stage_time = ts;
+    t.status = "solved";
+    t.time = Eigen::VectorXd::LinSpaced(kSamples, 0.0, (kSamples - 1) * ts);
+    t.q = p.q_neutral.transpose().replicate(kSamples, 1);
+    t.q.col(kWristAxis) = offset * Eigen::VectorXd::Ones(kSamples) + rate * t.time;
+    t.v = Eigen::MatrixXd::Zero(kSamples, kNumAxes);
+    t.u = Eigen::MatrixXd::Zero(kSamples, kNumAxes);
+    t.y_reference = Eigen::MatrixXd::Zero(kSamples, kNy);
+    t.y_model = t.y_reference;
+    t.y_model.col(0).head(kErrorSamples).setConstant(early_error);  // f_x, weight w_y = 1
+    t.y_model.col(0).tail(kSamples - kErrorSamples).setConstant(late_error);
+    t.numeric_attributes["sample_time"] = ts;
+    return t;
+  };
+  const std::string dir = ScratchDir("wrist_way");
+  WriteTrajectory(trajectory(kRate, 0.0, 0.1, 0.1), dir + "/ref_sm_m1_hold10.h5");
+  WriteTrajectory(trajectory(-kRate, 0.0, 0.2, 0.1), dir + "/mirror_ref_SM_ideal.h5");
+  WriteTrajectory(trajectory(kRate, -0.1, 0.2, 0.1), dir + "/ahead_ref_SM_ideal.h5");
+  WriteTrajectory(trajectory(kRate, 0.0, 0.2, 0.1), dir + "/same_ref_SM_ideal.h5");
+  const std::string script = std::string("'") + CMS_WRIST_WAY_SCRIPT + "' --config='" + CMS_DEFAULT_CONFIG + "' '" +
+                             dir + "' ";
+  CommandResult r = testing::RunProgram(
+      kPython, script + "'" + dir + "/mirror_ref_SM_ideal.h5' '" + dir + "/ahead_ref_SM_ideal.h5' '" + dir +
+                   "/same_ref_SM_ideal.h5'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // gap (250 * 0.04 + 250 * 0.01) / (500 * 0.01) = 2.5; share of the excess in the first 167 samples
+  // (2 s): 167 * 0.03 / (250 * 0.03) = 0.67; A4 at 1 s and 4 s (samples 83 and 333).
+  EXPECT_NE(r.output.find("mirror_ref_SM_ideal.h5,2.5000,0.67,0.299,-0.299,1.199,-1.199,other way"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("ahead_ref_SM_ideal.h5,2.5000,0.67,-0.399,-0.299,-1.299,-1.199,early turn"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("same_ref_SM_ideal.h5,2.5000,0.67,-0.299,-0.299,-1.199,-1.199,as optimum"),
+            std::string::npos)
+      << r.output;
+  fs::rename(dir + "/same_ref_SM_ideal.h5", dir + "/same_other_SM_ideal.h5");
+  r = testing::RunProgram(kPython, script + "'" + dir + "/same_other_SM_ideal.h5'");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("no optimum " + dir + "/other_sm_m1_hold10.h5"), std::string::npos) << r.output;
   fs::remove_all(dir);
 }
 
