@@ -6,7 +6,8 @@
 
 Each RUN.h5 is a run of `cms_gap_study --runs_dir` (VARIANT_REFERENCE_MODEL_PLANT.h5); its optimum is
 YARDSTICK_DIR/REFERENCE_model_m1_hold10.h5 (`cms_offline --stage_steps=1 --end_hold=10`, as cms_gap_study
-keeps it). A line per run: the tracking gap (the tracking part of eq. (12) of the run over the optimum's,
+keeps it; a VARIANT with '_' in it is allowed: REFERENCE is the longest tail of the name that has an
+optimum). A line per run: the tracking gap (the tracking part of eq. (12) of the run over the optimum's,
 over the run's samples, as scripts/gap_against_optima.py), the share of the run's excess weighted output
 error that falls in its first --window seconds, the axis' position at --early and --late seconds in the
 run and in the optimum, and the way:
@@ -52,10 +53,13 @@ def main():
         parts = os.path.basename(path)[:-3].split("_")
         if len(parts) < 4:
             fail(f"{path}: expected VARIANT_REFERENCE_MODEL_PLANT.h5")
-        reference, model = "_".join(parts[1:-2]), parts[-2].lower()
-        optimum_path = os.path.join(args.yardstick_dir, f"{reference}_{model}_m1_hold10.h5")
-        if not os.path.exists(optimum_path):
-            fail(f"{path}: no optimum {optimum_path}")
+        # The variant's name may hold '_' too (one_plan48): the reference is the longest tail with an optimum.
+        model = parts[-2].lower()
+        candidates = [os.path.join(args.yardstick_dir, f"{'_'.join(parts[i:-2])}_{model}_m1_hold10.h5")
+                      for i in range(1, len(parts) - 2)]
+        optimum_path = next((c for c in candidates if os.path.exists(c)), None)
+        if optimum_path is None:
+            fail(f"{path}: no optimum {candidates[0]}")
         with h5py.File(path, "r") as run, h5py.File(optimum_path, "r") as opt:
             n = len(run["time"])
             ts = float(run["time"][1] - run["time"][0])

@@ -397,8 +397,8 @@ TEST(GapTable, StageCostGapCountsTheWholeStageCost) {
 
 // wrist_way.py on three hand-made runs against one optimum whose wrist A4 turns at -0.3 rad/s: the run
 // turning the other way, the run 0.1 rad ahead of it and the run on its path are told apart; the gap
-// and the share of the excess error in the first 2 s are those of the constant errors put in; a run
-// without an optimum exits 2 naming the file it looked for.
+// and the share of the excess error in the first 2 s are those of the constant errors put in; a
+// variant named with '_' finds its optimum; a run without one exits 2 naming the file it looked for.
 TEST(WristWay, TellsTheOtherWayAnEarlyTurnAndTheOptimumsPathApart) {
   const CmsParameters p = DefaultParameters();
   const double ts = p.sample_time;
@@ -441,6 +441,13 @@ TEST(WristWay, TellsTheOtherWayAnEarlyTurnAndTheOptimumsPathApart) {
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("same_ref_SM_ideal.h5,2.5000,0.67,-0.299,-0.299,-1.199,-1.199,as optimum"),
+            std::string::npos)
+      << r.output;
+  // A variant named with '_' (as one_plan48) finds the same optimum.
+  fs::copy_file(dir + "/same_ref_SM_ideal.h5", dir + "/two_plans_ref_SM_ideal.h5");
+  r = testing::RunProgram(kPython, script + "'" + dir + "/two_plans_ref_SM_ideal.h5'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("two_plans_ref_SM_ideal.h5,2.5000,0.67,-0.299,-0.299,-1.199,-1.199,as optimum"),
             std::string::npos)
       << r.output;
   fs::rename(dir + "/same_ref_SM_ideal.h5", dir + "/same_other_SM_ideal.h5");
