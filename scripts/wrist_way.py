@@ -17,7 +17,8 @@ run and in the optimum, and the way:
               optimum's by more than --lead (m or rad);
   as optimum  otherwise.
 Axis 4 (A4, the wrist) is the axis whose two ways the controller's two plans mirror (docs/online.md,
-"Two plans"). Exit 2 with a message on a missing optimum or a run too short for --late.
+"Two plans"). Exit 2 with a message on a missing optimum, one with fewer samples than its run, or a
+run too short for --late.
 """
 import argparse
 import os
@@ -64,8 +65,10 @@ def main():
             n = len(run["time"])
             ts = float(run["time"][1] - run["time"][0])
             i_early, i_late, i_window = (int(round(t / ts)) for t in (args.early, args.late, args.window))
-            if i_late >= n or i_late >= len(opt["time"]):
+            if i_late >= n:
                 fail(f"{path}: shorter than --late={args.late} s")
+            if len(opt["time"]) < n:
+                fail(f"{optimum_path}: {len(opt['time'])} samples, fewer than the run's {n}")
             e_run = ((run["y_model"][:n] - run["y_reference"][:n]) ** 2 * w_y**2).sum(1)
             e_opt = ((opt["y_model"][:n] - opt["y_reference"][:n]) ** 2 * w_y**2).sum(1)
             excess = e_run.sum() - e_opt.sum()
